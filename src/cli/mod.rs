@@ -1,0 +1,62 @@
+//! The `dvti` command line: argument parsing (clap) and the one place where diagnostics are
+//! rendered (miette's fancy handler).
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+mod check;
+mod explain;
+mod fmt;
+mod run;
+
+/// dvti: dynamic vehicle-track interaction from declarative `.dvti` scenarios.
+#[derive(Debug, Parser)]
+#[command(name = "dvti", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Parse, resolve and type-check files; print every diagnostic.
+    Check {
+        /// `.dvti` files to check.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+    },
+    /// Format files canonically (one statement per line, stable order, comments kept).
+    Fmt {
+        /// Only report files that are not formatted; exit non-zero if any.
+        #[arg(long)]
+        check: bool,
+        /// `.dvti` files to format.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+    },
+    /// Compile a scenario into its stage graph, execute it and write a report bundle.
+    Run {
+        /// The scenario file.
+        file: PathBuf,
+        /// Where the bundle goes (default: `out/<file stem>`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Print the compiled stage graph (stages, inputs, content hashes).
+    Explain {
+        /// The scenario file.
+        file: PathBuf,
+    },
+}
+
+/// Entry point of the binary.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Check { files } => check::run(&files),
+        Command::Fmt { check, files } => fmt::run(&files, check),
+        Command::Run { file, out } => run::run(&file, out.as_deref()),
+        Command::Explain { file } => explain::run(&file),
+    }
+}

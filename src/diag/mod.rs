@@ -1,0 +1,1 @@
+//! diag (under construction).

@@ -1,0 +1,1 @@
+//! resolve (under construction).
