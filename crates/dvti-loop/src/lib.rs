@@ -1,0 +1,1 @@
+//! Closing the loop with measured data (under construction).
