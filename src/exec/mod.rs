@@ -1,1 +1,112 @@
-//! exec (under construction).
+//! Execution: runs a scenario's stages by calling the solver crates, and turns their outputs
+//! into report sections.
+//!
+//! Solver errors carry no span; the functions here attach the span of the declaration that
+//! caused them ([`ExecError::at`]). Data-file problems keep their own file:line:column
+//! diagnostics ([`ExecError::Data`]). Every stage reports the inputs it read, the seeds it used
+//! and its settings through a [`StageCtx`], which `report` turns into the manifest.
+//!
+//! Sub-modules, one per kind of stage:
+//! - [`closed_form`]: the closed-form tables (Zimmermann, DB 1993, limit curve, Table 6, 42);
+//! - [`stiffness`]: Benkelman data → calibrated FEM track (Model 1) and its report;
+//! - [`geometry`]: geometry sources → irregularity profiles and their report;
+//! - [`dynamics`]: vehicle modes, modal track and the time simulations (Models 2–4);
+//! - [`study`]: the X/Y/Z sweeps.
+
+pub mod closed_form;
+pub mod dynamics;
+pub mod geometry;
+pub mod stiffness;
+pub mod study;
+
+mod error;
+pub use error::ExecError;
+
+use crate::report::Section;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// What one stage used, for the manifest. Collected per stage (stages may run in parallel)
+/// and merged in stage order, so the manifest does not depend on scheduling.
+#[derive(Debug, Clone, Default)]
+pub struct StageCtx {
+    /// Data files read: (path as written in the scenario, path opened).
+    pub inputs: Vec<(String, PathBuf)>,
+    /// Seeds used: (name, seed).
+    pub seeds: Vec<(String, u64)>,
+    /// Solver settings: (name, JSON).
+    pub settings: Vec<(String, serde_json::Value)>,
+}
+
+impl StageCtx {
+    /// Records a data file read by this stage.
+    pub fn input(&mut self, written: &str, path: &Path) {
+        self.inputs.push((written.to_string(), path.to_path_buf()));
+    }
+
+    /// Records a seed.
+    pub fn seed(&mut self, name: impl Into<String>, seed: u64) {
+        self.seeds.push((name.into(), seed));
+    }
+
+    /// Records a solver's settings (its `Params`, serialised).
+    pub fn settings<T: Serialize>(&mut self, name: impl Into<String>, value: &T) {
+        let v = serde_json::to_value(value).unwrap_or(serde_json::Value::Null);
+        self.settings.push((name.into(), v));
+    }
+
+    /// Appends another stage's records.
+    pub fn merge(&mut self, other: StageCtx) {
+        self.inputs.extend(other.inputs);
+        self.seeds.extend(other.seeds);
+        self.settings.extend(other.settings);
+    }
+}
+
+/// The result of running one scenario or study: report sections plus JSON data sets, and
+/// what was used.
+#[derive(Debug, Default)]
+pub struct Outcome {
+    /// Report sections in order.
+    pub sections: Vec<Section>,
+    /// Named JSON data sets (written to `data/<name>.json`).
+    pub data: Vec<(String, serde_json::Value)>,
+    /// Inputs, seeds and settings.
+    pub ctx: StageCtx,
+    /// Wall time per stage (name, duration), for `timing.json` only.
+    pub timing: Vec<(String, std::time::Duration)>,
+}
+
+impl Outcome {
+    /// Adds a data set.
+    pub fn data<T: Serialize>(&mut self, name: impl Into<String>, value: &T) {
+        let v = serde_json::to_value(value).unwrap_or(serde_json::Value::Null);
+        self.data.push((name.into(), v));
+    }
+
+    /// Runs `f` as a named stage, recording its wall time.
+    pub fn timed<T>(&mut self, stage: &str, f: impl FnOnce() -> T) -> T {
+        let t0 = std::time::Instant::now();
+        let out = f();
+        self.timing.push((stage.to_string(), t0.elapsed()));
+        out
+    }
+}
+
+/// Fails with a stage error if any value is NaN or infinite (stage boundaries check this).
+pub fn check_finite(
+    values: &[f64],
+    stage: &str,
+    what: &str,
+    span: crate::syntax::Span,
+) -> Result<(), ExecError> {
+    match values.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(ExecError::at(
+            span,
+            "non_finite",
+            format!("stage `{stage}` produced a non-finite value in {what} (entry {i})"),
+            "the solver diverged; check the parameters of this declaration (stiffness, time step)",
+        )),
+    }
+}

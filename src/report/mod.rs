@@ -1,1 +1,96 @@
-//! report (under construction).
+//! Report bundles: the only code in dvti that writes files.
+//!
+//! A run builds a [`Bundle`] (sections of paragraphs, tables and figures, plus JSON data, a
+//! [`Manifest`] and [`Timing`]) and hands it to [`write_bundle`], which writes
+//!
+//! ```text
+//! <out>/report.md        headings, paragraphs, pipe tables, links to figures/
+//! <out>/report.html      the same, self-contained: inline style and inline SVG
+//! <out>/tables/<id>.csv  every table, header `name [unit]`
+//! <out>/figures/<id>.svg every figure
+//! <out>/data/<name>.json machine-readable results, sorted keys
+//! <out>/manifest.json    scenario text + sha256, input sha256s, version, commit, seeds, settings
+//! <out>/timing.json      per-stage wall times (the only file that differs between runs)
+//! ```
+//!
+//! into a temporary sibling folder and renames it into place when complete.
+//!
+//! - [`format`]: deterministic number formatting (fixed decimals, no `-0.00`).
+//! - [`plot`]: SVG plots (line, log–log with marker lines, bars/histogram, heat map).
+
+pub mod format;
+pub mod manifest;
+pub mod model;
+pub mod plot;
+pub mod render;
+pub mod write;
+
+use std::path::PathBuf;
+
+pub use manifest::{sha256_hex, InputFile, Manifest, ScenarioRecord};
+pub use model::{Bundle, Cell, Column, Figure, Section, StageTiming, Table, Timing};
+pub use write::write_bundle;
+
+/// Why a bundle could not be written. Nothing is left behind in any of these cases.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// A file-system operation failed.
+    #[error("cannot {what} `{}`: {source}", path.display())]
+    Io {
+        /// The path involved.
+        path: PathBuf,
+        /// What was being done.
+        what: &'static str,
+        /// The OS error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// An id cannot be a file name.
+    #[error("{what} id `{id}` is not a valid file name: use letters, digits, `_`, `-`, `.`")]
+    InvalidId {
+        /// Table, figure or data.
+        what: &'static str,
+        /// The id.
+        id: String,
+    },
+    /// Two tables, figures or data entries share an id.
+    #[error("two {what}s have the id `{id}`")]
+    DuplicateId {
+        /// Table, figure or data.
+        what: &'static str,
+        /// The id.
+        id: String,
+    },
+    /// A table's rows do not fit its columns.
+    #[error("table `{id}`: {reason}")]
+    TableShape {
+        /// The table id.
+        id: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A figure's SVG is not a self-contained SVG document.
+    #[error("figure `{id}`: {reason}")]
+    BadFigure {
+        /// The figure id.
+        id: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// Rendering a file failed.
+    #[error("cannot render {what}: {reason}")]
+    Render {
+        /// What was rendered.
+        what: String,
+        /// Why it failed.
+        reason: String,
+    },
+    /// The output path cannot hold a bundle.
+    #[error("output `{}`: {reason}", path.display())]
+    BadOutput {
+        /// The path.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
+}

@@ -1,0 +1,128 @@
+//! Strict number parsing for the readers: finite decimal numbers with a `.` point, whole
+//! numbers, and the diagnostics that explain what was found instead.
+
+use super::error::{DataError, DataErrorKind};
+use super::source::{Field, SourceText};
+
+fn looks_like_decimal_comma(s: &str) -> bool {
+    let mut parts = s.split(',');
+    let (Some(a), Some(b), None) = (parts.next(), parts.next(), parts.next()) else {
+        return false;
+    };
+    let a = a.strip_prefix(['-', '+']).unwrap_or(a);
+    !a.is_empty()
+        && !b.is_empty()
+        && a.bytes().all(|c| c.is_ascii_digit())
+        && b.bytes().all(|c| c.is_ascii_digit())
+}
+
+/// Parses a finite decimal number (`-1.68`, `0.01`, `4.032e-7`). Rejects `inf`, `NaN`, hex,
+/// empty fields and a German decimal comma, each with its own help line.
+pub fn parse_number(s: &str) -> Result<f64, (String, Option<String>)> {
+    if s.is_empty() {
+        return Err((
+            "empty field where a number is expected".into(),
+            Some("write the value, e.g. `0.00`; empty cells are not read as zero".into()),
+        ));
+    }
+    let allowed = s
+        .bytes()
+        .all(|c| c.is_ascii_digit() || matches!(c, b'.' | b'-' | b'+' | b'e' | b'E'));
+    let has_digit = s.bytes().any(|c| c.is_ascii_digit());
+    if allowed && has_digit {
+        if let Ok(v) = s.parse::<f64>() {
+            if v.is_finite() {
+                return Ok(v);
+            }
+            return Err((
+                format!("`{s}` is too large to be a measured value"),
+                Some("check the exponent".into()),
+            ));
+        }
+    }
+    if looks_like_decimal_comma(s) {
+        return Err((
+            format!("`{s}` uses a decimal comma"),
+            Some(format!(
+                "the decimal separator is `.`: write `{}`",
+                s.replace(',', ".")
+            )),
+        ));
+    }
+    Err((
+        format!("`{}` is not a number", shorten(s)),
+        Some("write a decimal number with `.` as the decimal point, e.g. `-1.68`".into()),
+    ))
+}
+
+/// Parses a whole number (seat numbers, sample counts).
+pub fn parse_integer(s: &str) -> Result<i64, (String, Option<String>)> {
+    let digits = s.strip_prefix(['-', '+']).unwrap_or(s);
+    if !digits.is_empty() && digits.bytes().all(|c| c.is_ascii_digit()) {
+        return s.parse::<i64>().map_err(|_| {
+            (
+                format!("`{}` is too large", shorten(s)),
+                Some("seat and sample numbers must fit in 64 bits".into()),
+            )
+        });
+    }
+    if let Ok(v) = parse_number(s) {
+        return Err((
+            format!("`{s}` is not a whole number (read as {v})"),
+            Some("seat numbers and counts are whole numbers, e.g. `12`".into()),
+        ));
+    }
+    Err((
+        format!("`{}` is not a whole number", shorten(s)),
+        Some("write a whole number, e.g. `12`".into()),
+    ))
+}
+
+/// Shortens a long field for a message (whole characters only).
+pub fn shorten(s: &str) -> String {
+    const MAX: usize = 40;
+    if s.chars().count() <= MAX {
+        s.to_owned()
+    } else {
+        let head: String = s.chars().take(MAX).collect();
+        format!("{head}…")
+    }
+}
+
+/// A finite number from `field`, or a diagnostic naming the column.
+pub fn number(src: &SourceText, field: &Field<'_>, column: &str) -> Result<f64, DataError> {
+    parse_number(field.text).map_err(|(msg, help)| {
+        let kind = DataErrorKind::NotANumber;
+        src.error(
+            kind,
+            field.span(),
+            format!("{msg} in column `{column}`"),
+            "expected a number",
+            help,
+        )
+    })
+}
+
+/// A whole number from `field`, or a diagnostic naming the column.
+pub fn integer(src: &SourceText, field: &Field<'_>, column: &str) -> Result<i64, DataError> {
+    parse_integer(field.text).map_err(|(msg, help)| {
+        src.error(
+            DataErrorKind::NotAnInteger,
+            field.span(),
+            format!("{msg} in column `{column}`"),
+            "expected a whole number",
+            help,
+        )
+    })
+}
+
+/// The known name closest to `name` (by Jaro-Winkler similarity), for did-you-mean help.
+pub fn closest<'a>(name: &str, known: &[&'a str]) -> Option<&'a str> {
+    let lower = name.to_lowercase();
+    known
+        .iter()
+        .map(|k| (strsim::jaro_winkler(&lower, &k.to_lowercase()), *k))
+        .filter(|(score, _)| *score > 0.75)
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(_, k)| k)
+}

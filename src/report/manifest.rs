@@ -1,0 +1,138 @@
+//! Provenance of a bundle: what produced it, from which inputs, with which settings.
+//!
+//! Nothing here depends on the clock, the machine or the order of a hash map, so two runs of the
+//! same inputs give the same `manifest.json` byte for byte. Wall times go to `timing.json`.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+/// Lower-case hex SHA-256 of `bytes`.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    let digest = Sha256::digest(bytes);
+    let mut out = String::with_capacity(64);
+    for b in digest.iter() {
+        out.push_str(&format!("{b:02x}"));
+    }
+    out
+}
+
+/// The scenario a bundle was produced from.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct ScenarioRecord {
+    /// Scenario name.
+    pub name: String,
+    /// The canonical (formatted, resolved) scenario text.
+    pub canonical_text: String,
+    /// SHA-256 of `canonical_text` (UTF-8).
+    pub sha256: String,
+}
+
+/// One input data file.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct InputFile {
+    /// The path as the scenario names it.
+    pub path: String,
+    /// SHA-256 of the file's bytes.
+    pub sha256: String,
+    /// Size in bytes.
+    pub bytes: u64,
+}
+
+/// `manifest.json`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    /// dvti's version (`CARGO_PKG_VERSION`).
+    pub dvti_version: String,
+    /// Git commit of the dvti checkout, `-dirty` when it has uncommitted changes, or
+    /// `unknown` (see [`detect_git_commit`]).
+    pub git_commit: String,
+    /// The scenario.
+    pub scenario: ScenarioRecord,
+    /// Input data files, sorted by path.
+    pub inputs: Vec<InputFile>,
+    /// Named RNG seeds.
+    pub seeds: BTreeMap<String, u64>,
+    /// Solver settings by stage or name (any JSON; keys are sorted on writing).
+    pub solver_settings: BTreeMap<String, serde_json::Value>,
+}
+
+impl Manifest {
+    /// A manifest for a scenario: hashes the canonical text, records the version and the git
+    /// commit of the checkout dvti was built from (if it is still there).
+    pub fn new(scenario_name: impl Into<String>, canonical_text: impl Into<String>) -> Self {
+        let canonical_text = canonical_text.into();
+        Self {
+            dvti_version: env!("CARGO_PKG_VERSION").to_owned(),
+            git_commit: detect_git_commit(Path::new(env!("CARGO_MANIFEST_DIR"))),
+            scenario: ScenarioRecord {
+                name: scenario_name.into(),
+                sha256: sha256_hex(canonical_text.as_bytes()),
+                canonical_text,
+            },
+            ..Self::default()
+        }
+    }
+
+    /// Records an input file's hash from its bytes (kept sorted by path; the same path twice
+    /// replaces the entry).
+    pub fn add_input(&mut self, path: impl Into<String>, bytes: &[u8]) {
+        let path = path.into();
+        self.inputs.retain(|i| i.path != path);
+        self.inputs.push(InputFile {
+            sha256: sha256_hex(bytes),
+            bytes: bytes.len() as u64,
+            path,
+        });
+        self.inputs.sort_by(|a, b| a.path.cmp(&b.path));
+    }
+
+    /// Reads a file and records its hash under `display_path`.
+    pub fn add_input_file(&mut self, display_path: &str, path: &Path) -> std::io::Result<()> {
+        let bytes = std::fs::read(path)?;
+        self.add_input(display_path, &bytes);
+        Ok(())
+    }
+
+    /// Records a named seed.
+    pub fn add_seed(&mut self, name: impl Into<String>, seed: u64) {
+        self.seeds.insert(name.into(), seed);
+    }
+
+    /// Records a stage's solver settings (e.g. its `Params` serialised).
+    pub fn add_settings(&mut self, stage: impl Into<String>, settings: serde_json::Value) {
+        self.solver_settings.insert(stage.into(), settings);
+    }
+}
+
+fn git(dir: &Path, args: &[&str]) -> Option<String> {
+    let out = std::process::Command::new("git")
+        .arg("-C")
+        .arg(dir)
+        .args(args)
+        .stdin(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .output()
+        .ok()?;
+    out.status
+        .success()
+        .then(|| String::from_utf8_lossy(&out.stdout).trim().to_owned())
+}
+
+/// The commit checked out in `dir`, asked of `git` at run time (so the build itself stays
+/// independent of git). `<hash>-dirty` when tracked files have uncommitted changes, `unknown`
+/// when `dir` is not a git checkout or git is not installed.
+pub fn detect_git_commit(dir: &Path) -> String {
+    match git(dir, &["rev-parse", "HEAD"]) {
+        Some(hash) if hash.len() == 40 && hash.bytes().all(|c| c.is_ascii_hexdigit()) => {
+            match git(dir, &["status", "--porcelain", "--untracked-files=no"]) {
+                Some(s) if s.is_empty() => hash,
+                Some(_) => format!("{hash}-dirty"),
+                None => hash,
+            }
+        }
+        _ => "unknown".to_owned(),
+    }
+}
