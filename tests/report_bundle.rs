@@ -78,6 +78,7 @@ fn bundle(wall_s: f64) -> Bundle {
             ),
             ("settings".into(), json!([{"y": 1, "x": 2}])),
         ],
+        exports: vec![("excitation.txt".into(), "header.begin\nheader.end\n".into())],
         manifest,
         timing: Timing {
             stages: vec![StageTiming {

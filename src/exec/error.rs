@@ -12,6 +12,8 @@ pub enum ExecError {
     Scenario(Box<Diagnostic>),
     /// A problem in a data file, pointing at file:line:column.
     Data(Box<DataError>),
+    /// An I/O problem outside any declaration (hashing an input, writing the bundle).
+    Io(String),
 }
 
 impl ExecError {
@@ -52,6 +54,7 @@ impl std::fmt::Display for ExecError {
         match self {
             ExecError::Scenario(d) => write!(f, "{d}"),
             ExecError::Data(d) => write!(f, "{d}"),
+            ExecError::Io(m) => write!(f, "{m}"),
         }
     }
 }

@@ -18,6 +18,8 @@ pub mod dynamics;
 pub mod geometry;
 pub mod stiffness;
 pub mod study;
+pub mod runner;
+pub mod bundle;
 
 mod error;
 pub use error::ExecError;

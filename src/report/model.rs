@@ -17,6 +17,10 @@ pub struct Bundle {
     pub sections: Vec<Section>,
     /// Machine-readable results, each written to `data/<name>.json` with sorted keys.
     pub data: Vec<(String, serde_json::Value)>,
+    /// Text files in field formats, written to `exports/<name>` (e.g. an MBS excitation
+    /// table), in order.
+    #[serde(default)]
+    pub exports: Vec<(String, String)>,
     /// Provenance: scenario text and hash, input hashes, version, seeds, settings.
     pub manifest: Manifest,
     /// Wall times, kept out of everything else so the rest stays byte-identical across runs.
@@ -304,9 +308,16 @@ impl Bundle {
             title: title.into(),
             sections: Vec::new(),
             data: Vec::new(),
+            exports: Vec::new(),
             manifest,
             timing: Timing::default(),
         }
+    }
+
+    /// Adds a text file in a field format (e.g. an MBS excitation table), written to
+    /// `exports/<name>`; `name` must be a valid id (letters, digits, `_`, `-`, `.`).
+    pub fn add_export(&mut self, name: impl Into<String>, text: impl Into<String>) {
+        self.exports.push((name.into(), text.into()));
     }
 
     /// Adds machine-readable data, written to `data/<name>.json`.

@@ -29,6 +29,10 @@ pub fn for_each_file(
         let rel = Path::new("data").join(format!("{name}.json"));
         sink(&rel, &render::pretty_json(&format!("data {name}"), value)?)?;
     }
+    for (name, text) in &bundle.exports {
+        super::model::check_id("export", name)?;
+        sink(&Path::new("exports").join(name), text)?;
+    }
     for s in &bundle.sections {
         for f in &s.figures {
             f.validate_svg()?;
