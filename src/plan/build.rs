@@ -113,7 +113,10 @@ fn add_scenario(plan: &mut Plan, sc: &ir::Scenario) -> Option<StageId> {
         ir::Model::Rigid | ir::Model::QuasiStatic | ir::Model::Flexible
     );
     let track = sc.track.as_ref().map(|t| push_track(plan, t));
-    let geometry = sc.geometry.as_ref().map(|g| push_geometry(plan, &sc.name, g));
+    let geometry = sc
+        .geometry
+        .as_ref()
+        .map(|g| push_geometry(plan, &sc.name, g));
     if let Some(v) = sc.vehicle.as_ref().filter(|_| dynamic) {
         let s = stage(
             plan,

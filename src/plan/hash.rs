@@ -32,6 +32,10 @@ impl StageHasher {
 
     /// The hex digest.
     pub(crate) fn finish(self) -> String {
-        self.0.finalize().iter().map(|b| format!("{b:02x}")).collect()
+        self.0
+            .finalize()
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect()
     }
 }

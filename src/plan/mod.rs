@@ -20,6 +20,9 @@ pub type StageId = usize;
 
 /// What a stage does. Each variant holds the resolved IR it needs, so a stage can run on its
 /// own.
+// A plan holds tens to hundreds of stages, so the size of the largest variant does not matter;
+// boxing every payload would only add indirection to the code that matches on them.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 pub enum StageKind {
     /// A closed-form table (Zimmermann, DB 1993, limit curve, Table 6, Table 42).
@@ -99,7 +102,13 @@ impl Plan {
         let mut out = String::new();
         let _ = writeln!(out, "plan {} ({} stages)", self.name, self.stages.len());
         for (i, s) in self.stages.iter().enumerate() {
-            let _ = writeln!(out, "  [{i}] {:<14} {}  {}", s.kind.tag(), &s.hash[..12], s.label);
+            let _ = writeln!(
+                out,
+                "  [{i}] {:<14} {}  {}",
+                s.kind.tag(),
+                &s.hash[..12],
+                s.label
+            );
             if !s.inputs.is_empty() {
                 let ins: Vec<String> = s.inputs.iter().map(|j| format!("[{j}]")).collect();
                 let _ = writeln!(out, "        needs {}", ins.join(" "));
