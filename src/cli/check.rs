@@ -1,9 +1,69 @@
-//! `dvti check` (being wired up).
+//! `dvti check FILE…`: parse, resolve and type-check; print every diagnostic.
 
+use crate::diag::render_terminal;
+use crate::resolve::check_files;
+use std::io::IsTerminal;
+use std::path::PathBuf;
 use std::process::ExitCode;
 
-/// Runs `dvti check`.
-pub fn run(_args: &[std::path::PathBuf]) -> ExitCode {
-    eprintln!("dvti check: not wired up yet");
-    ExitCode::FAILURE
+/// Runs `dvti check`: diagnostics go to stderr, a one-line summary per file to stdout.
+/// Exits non-zero if there is any error.
+pub fn run(args: &[PathBuf]) -> ExitCode {
+    let checked = check_files(args);
+    let color = std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none();
+    if !checked.diagnostics.is_empty() {
+        eprint!("{}", render_terminal(&checked.diagnostics, color));
+    }
+    for m in &checked.modules {
+        let mut parts = Vec::new();
+        let mut count = |n: usize, one: &str, many: &str| {
+            if n > 0 {
+                parts.push(format!("{n} {}", if n == 1 { one } else { many }));
+            }
+        };
+        count(m.scenarios.len(), "scenario", "scenarios");
+        count(m.studies.len(), "study", "studies");
+        count(m.tracks.len(), "track", "tracks");
+        count(m.vehicles.len(), "vehicle", "vehicles");
+        count(m.rails.len(), "rail", "rails");
+        count(m.spectra.len(), "spectrum", "spectra");
+        count(m.pads.len(), "pad", "pads");
+        count(m.sleepers.len(), "sleeper", "sleepers");
+        count(m.geometries.len(), "geometry", "geometries");
+        let runs: usize = m.studies.iter().map(|s| s.runs.len()).sum();
+        if runs > 0 {
+            parts.push(format!("{runs} study runs"));
+        }
+        let what = if parts.is_empty() {
+            "nothing declared".to_string()
+        } else {
+            parts.join(", ")
+        };
+        println!("{}: {what}", m.file);
+    }
+    let errors = checked.diagnostics.iter().filter(|d| d.is_error()).count();
+    let warnings = checked.diagnostics.len() - errors;
+    if errors > 0 {
+        eprintln!(
+            "dvti check: {errors} error{}, {warnings} warning{}",
+            if errors == 1 { "" } else { "s" },
+            if warnings == 1 { "" } else { "s" }
+        );
+        ExitCode::FAILURE
+    } else {
+        println!(
+            "dvti check: {} file{} ok{}",
+            args.len(),
+            if args.len() == 1 { "" } else { "s" },
+            if warnings > 0 {
+                format!(
+                    ", {warnings} warning{}",
+                    if warnings == 1 { "" } else { "s" }
+                )
+            } else {
+                String::new()
+            }
+        );
+        ExitCode::SUCCESS
+    }
 }

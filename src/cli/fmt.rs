@@ -1,9 +1,98 @@
-//! `dvti fmt` (being wired up).
+//! `dvti fmt [--check] FILE…`: the canonical formatter (see `syntax::fmt`).
 
+use crate::diag::{render_terminal, Diagnostic, SourceMap};
+use crate::syntax::{fmt::format_module, parse};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-/// Runs `dvti fmt`.
-pub fn run(_args: &[std::path::PathBuf], _check: bool) -> ExitCode {
-    eprintln!("dvti fmt: not wired up yet");
-    ExitCode::FAILURE
+/// What formatting one file found.
+#[derive(Debug, PartialEq, Eq)]
+pub enum Outcome {
+    /// Already canonical.
+    Unchanged,
+    /// Not canonical (with `--check`) or rewritten (without).
+    Changed,
+}
+
+/// Formats the text of one file: `Ok(canonical text)` or the syntax error as a diagnostic
+/// (with its source attached, ready to render).
+pub fn format_text(name: &str, text: &str) -> Result<String, Box<Diagnostic>> {
+    let mut sources = SourceMap::new();
+    let id = sources.add(name, None, text);
+    match parse(text, id) {
+        Ok(m) => Ok(format_module(&m)),
+        Err(e) => Err(Box::new(sources.finish((*e).into()))),
+    }
+}
+
+fn format_file(path: &Path, check: bool) -> Result<Outcome, String> {
+    let bytes = std::fs::read(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    let text =
+        String::from_utf8(bytes).map_err(|_| format!("{}: not valid UTF-8", path.display()))?;
+    let name = path.to_string_lossy().replace('\\', "/");
+    let formatted = format_text(&name, &text).map_err(|d| {
+        let color = std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none();
+        render_terminal(std::slice::from_ref(&*d), color)
+    })?;
+    if formatted == text {
+        return Ok(Outcome::Unchanged);
+    }
+    if !check {
+        // Write next to the file and rename, so an interrupted run never leaves half a file.
+        let tmp = path.with_extension("dvti.fmt-tmp");
+        std::fs::write(&tmp, &formatted)
+            .and_then(|_| std::fs::rename(&tmp, path))
+            .map_err(|e| {
+                let _ = std::fs::remove_file(&tmp);
+                format!("{}: cannot write: {e}", path.display())
+            })?;
+    }
+    Ok(Outcome::Changed)
+}
+
+/// Runs `dvti fmt`. With `check`, reports files that are not formatted and exits non-zero
+/// if there are any; without, rewrites them.
+pub fn run(args: &[PathBuf], check: bool) -> ExitCode {
+    let mut failed = false;
+    let mut changed = 0usize;
+    for p in args {
+        match format_file(p, check) {
+            Ok(Outcome::Unchanged) => {}
+            Ok(Outcome::Changed) => {
+                changed += 1;
+                if check {
+                    println!(
+                        "{}: not formatted (run `dvti fmt {}`)",
+                        p.display(),
+                        p.display()
+                    );
+                    failed = true;
+                } else {
+                    println!("formatted {}", p.display());
+                }
+            }
+            Err(msg) => {
+                eprint!("{msg}");
+                if !msg.ends_with('\n') {
+                    eprintln!();
+                }
+                failed = true;
+            }
+        }
+    }
+    if check && !failed {
+        println!(
+            "dvti fmt: {} file{} formatted",
+            args.len(),
+            if args.len() == 1 { "" } else { "s" }
+        );
+    } else if !check && !failed && changed == 0 {
+        println!("dvti fmt: nothing to change");
+    }
+    if failed {
+        ExitCode::FAILURE
+    } else {
+        ExitCode::SUCCESS
+    }
 }

@@ -1,1 +1,79 @@
-//! ir (under construction).
+//! The typed intermediate representation: what a `.dvti` file means, in SI units.
+//!
+//! `resolve` builds it; `plan`/`exec` turn it into solver structs. Every value is SI
+//! (m, kg, s, N, Pa, rad; ratios as fractions, so `5 %` is `0.05`). Each declaration keeps the
+//! [`Span`] it came from (`span` fields, not serialised) so later stages can point at it.
+//! References are resolved by copying: a scenario holds its whole track and vehicle, so each
+//! one can be planned without looking anything up.
+
+mod analysis;
+mod geometry;
+mod scenario;
+mod track;
+mod vehicle;
+
+pub use analysis::*;
+pub use geometry::*;
+pub use scenario::*;
+pub use track::*;
+pub use vehicle::*;
+
+use crate::syntax::Span;
+use serde::{Serialize, Serializer};
+use std::path::PathBuf;
+
+/// Everything declared in one checked file (imports not repeated).
+#[derive(Debug, Clone, PartialEq, Serialize, Default)]
+pub struct Module {
+    /// The file's name as shown in diagnostics.
+    pub file: String,
+    /// `rail` blocks.
+    pub rails: Vec<Rail>,
+    /// Top-level `pad` blocks (reusable pad definitions).
+    pub pads: Vec<SpringLayer>,
+    /// Top-level `sleeper` blocks.
+    pub sleepers: Vec<Sleeper>,
+    /// `track` blocks.
+    pub tracks: Vec<Track>,
+    /// `spectrum` blocks.
+    pub spectra: Vec<Spectrum>,
+    /// `vehicle` blocks.
+    pub vehicles: Vec<Vehicle>,
+    /// `let` bindings whose value is a geometry source.
+    pub geometries: Vec<NamedGeometry>,
+    /// `scenario` blocks, in source order.
+    pub scenarios: Vec<Scenario>,
+    /// `study` blocks.
+    pub studies: Vec<Study>,
+}
+
+impl Module {
+    /// The scenario with this name.
+    pub fn scenario(&self, name: &str) -> Option<&Scenario> {
+        self.scenarios.iter().find(|s| s.name == name)
+    }
+
+    /// The study with this name.
+    pub fn study(&self, name: &str) -> Option<&Study> {
+        self.studies.iter().find(|s| s.name == name)
+    }
+}
+
+/// A data file a declaration refers to. The resolver has checked that it exists.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DataFile {
+    /// The path exactly as written in the scenario.
+    pub written: String,
+    /// The path to open: `written` joined to the directory of the file that wrote it
+    /// (relative to the working directory when that file was given as a relative path).
+    #[serde(serialize_with = "path_as_str")]
+    pub path: PathBuf,
+    /// The string literal.
+    #[serde(skip)]
+    pub span: Span,
+}
+
+/// Serialises a path with `/` separators, so outputs do not depend on the platform.
+pub(crate) fn path_as_str<S: Serializer>(p: &std::path::Path, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(&p.to_string_lossy().replace('\\', "/"))
+}
