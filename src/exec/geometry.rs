@@ -1,1 +1,449 @@
-//! geometry stage (being written).
+//! Geometry stage: evaluates a scenario's geometry source (`psd`, `wagon`, `excitation`,
+//! `scale_sd`, `sum`, `cut`, `ramp`) into an irregularity [`Profile`] on a fixed step, and
+//! builds its report section ([`report`]).
+//!
+//! Every source records what it used in the [`StageCtx`]: the seed of a `psd`, the files read
+//! by `wagon` and `excitation`, and the solver settings (synthesis request, reconstruction
+//! parameters). [`evaluate_traced`] also returns one [`SourceStep`] per evaluated node (children
+//! before parents) with what each one did, for the report's provenance table.
+//!
+//! Errors: problems of a declaration (a band the sampling cannot hold, a cut outside the
+//! source, sources that do not overlap) carry the span of the geometry expression; problems
+//! inside a data file (a non-number, a gap in the positions) stay [`DataError`]s with
+//! file:line:column.
+//!
+//! [`DataError`]: crate::data::DataError
+
+mod files;
+mod provenance;
+pub mod report;
+
+use super::{check_finite, ExecError, StageCtx};
+use crate::data::wagon::WagonChannel;
+use crate::ir::{Band, Geometry, GeometryKind, Spectrum};
+use crate::report::format::significant;
+use crate::syntax::Span;
+use dvti_signal::{
+    cut, ramp_in, resample_linear, scale_to_sd, sum_profiles, synthesize, Direction, ErriPsd,
+    Profile, ReconstructParams, ReconstructStats, SignalError, SynthesisMethod, SynthesisOptions,
+    SynthesisRequest, SynthesisStats, WavelengthBand,
+};
+use serde::Serialize;
+
+pub use report::{
+    excitation_export, report, sections, spectrum, statistics, statistics_table, GeometryReport,
+    GeometryStatistics, MovingSd, ReportOptions, SpectrumSummary,
+};
+
+/// What one node of a geometry expression did, for the report's provenance table and the
+/// run's data files. Lengths in m.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub enum SourceStep {
+    /// A seeded realisation of a spectrum.
+    Psd {
+        /// Spectrum block name.
+        spectrum: String,
+        /// Seed of the ChaCha8 phase generator.
+        seed: u64,
+        /// Synthesis request as passed to the solver.
+        request: SynthesisRequest,
+        /// Synthesis statistics (band variance, realised sd).
+        stats: SynthesisStats,
+        /// Stand-in spectra (`sd = …` in the block): the factor the realisation was scaled by
+        /// to reach that sd exactly, and the target.
+        scaled_to: Option<(f64, f64)>,
+    },
+    /// A chord signal of a wagon export, inverted to absolute geometry.
+    Wagon {
+        /// Path as written in the scenario.
+        file: String,
+        /// Channel read.
+        channel: String,
+        /// Samples read.
+        samples: usize,
+        /// Position step of the file, m.
+        step_m: f64,
+        /// Chord used (rear, front), m.
+        chord: dvti_signal::Chord,
+        /// Reconstruction settings.
+        params: ReconstructParams,
+        /// What the inversion did (gains, blind wavelengths, noise gain).
+        stats: ReconstructStats,
+        /// Residual error of the Tikhonov/Wiener floor for geometry of ERRI shape (the
+        /// floor's bias only, record ends excluded): (rms error m, relative to the band sd).
+        floor_error_erri: (f64, f64),
+    },
+    /// The vertical column of an MBS excitation table.
+    Excitation {
+        /// Path as written in the scenario.
+        file: String,
+        /// Rows read.
+        rows: usize,
+        /// Row step, m.
+        step_m: f64,
+        /// Unit of Delta-y/Delta-z (`mm`/`m`).
+        unit: String,
+        /// True when the unit was stated in the file; false when the default (mm, the
+        /// dissertation's sample) was assumed.
+        unit_from_header: bool,
+    },
+    /// A source scaled to a target sd.
+    ScaleSd {
+        /// Target sd, m.
+        target_sd_m: f64,
+        /// Factor applied.
+        factor: f64,
+    },
+    /// Sources added sample by sample.
+    Sum {
+        /// Number of sources.
+        parts: usize,
+        /// True when the sources were linearly resampled onto a common grid.
+        resampled: bool,
+        /// Common grid: start, step, samples.
+        start_m: f64,
+        /// Common step, m.
+        step_m: f64,
+        /// Samples of the sum.
+        samples: usize,
+    },
+    /// A section cut-out.
+    Cut {
+        /// Requested start, m.
+        from_m: f64,
+        /// Requested end, m.
+        to_m: f64,
+        /// Samples kept.
+        samples: usize,
+    },
+    /// A cosine ramp-in.
+    Ramp {
+        /// Ramp length, m.
+        length_m: f64,
+    },
+}
+
+impl SourceStep {
+    /// Short name of the node kind (`psd`, `wagon`, …).
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Self::Psd { .. } => "psd",
+            Self::Wagon { .. } => "wagon",
+            Self::Excitation { .. } => "excitation",
+            Self::ScaleSd { .. } => "scale_sd",
+            Self::Sum { .. } => "sum",
+            Self::Cut { .. } => "cut",
+            Self::Ramp { .. } => "ramp",
+        }
+    }
+}
+
+/// Evaluates a geometry source into a profile (m, on the source's step).
+pub fn evaluate(g: &Geometry, ctx: &mut StageCtx) -> Result<Profile, ExecError> {
+    evaluate_traced(g, ctx).map(|(p, _)| p)
+}
+
+/// Evaluates a geometry source and returns what every node did (children before parents).
+pub fn evaluate_traced(
+    g: &Geometry,
+    ctx: &mut StageCtx,
+) -> Result<(Profile, Vec<SourceStep>), ExecError> {
+    let mut steps = Vec::new();
+    let p = eval(g, ctx, &mut steps)?;
+    Ok((p, steps))
+}
+
+/// The solver's band type from the IR's.
+pub fn wavelength_band(b: &Band) -> WavelengthBand {
+    WavelengthBand {
+        shortest_m: b.min_wavelength,
+        longest_m: b.max_wavelength,
+    }
+}
+
+/// The band a geometry is defined over: the declared band of its `psd`/`wagon` sources (the
+/// widest, when a sum combines several), or the default 0.5–50 m for excitation tables.
+pub fn band_of(g: &Geometry) -> Band {
+    fn walk(g: &Geometry, out: &mut Option<Band>) {
+        let merge = |out: &mut Option<Band>, b: Band| {
+            *out = Some(match *out {
+                None => b,
+                Some(o) => Band {
+                    min_wavelength: o.min_wavelength.min(b.min_wavelength),
+                    max_wavelength: o.max_wavelength.max(b.max_wavelength),
+                },
+            })
+        };
+        match &g.kind {
+            GeometryKind::Psd { band, .. } | GeometryKind::Wagon { band, .. } => merge(out, *band),
+            GeometryKind::Excitation { .. } => {}
+            GeometryKind::ScaleSd { source, .. }
+            | GeometryKind::Cut { source, .. }
+            | GeometryKind::Ramp { source, .. } => walk(source, out),
+            GeometryKind::Sum(parts) => parts.iter().for_each(|p| walk(p, out)),
+        }
+    }
+    let mut out = None;
+    walk(g, &mut out);
+    out.unwrap_or_default()
+}
+
+/// A signal error at a geometry declaration; a band the sampling cannot hold gets its own
+/// code (`dvti::band_not_supported`) and keeps the solver's statement of the limit.
+pub(crate) fn signal_error(span: Span, what: &str, e: SignalError) -> ExecError {
+    match e {
+        SignalError::BandNotSupported { what: edge, limit } => ExecError::at(
+            span,
+            "band_not_supported",
+            format!("{what}: the sampling cannot hold the {edge}: {limit}"),
+            "change `band`, or the step or length of the source, so that the shortest \
+             wavelength has two samples and the longest fits in the record",
+        ),
+        other => ExecError::solver(span, what, other),
+    }
+}
+
+fn finite(p: Profile, what: &str, span: Span) -> Result<Profile, ExecError> {
+    check_finite(&p.values, "geometry", what, span)?;
+    Ok(p)
+}
+
+fn eval(
+    g: &Geometry,
+    ctx: &mut StageCtx,
+    steps: &mut Vec<SourceStep>,
+) -> Result<Profile, ExecError> {
+    let span = g.span;
+    match &g.kind {
+        GeometryKind::Psd {
+            spectrum,
+            length,
+            band,
+            step,
+            seed,
+        } => psd(spectrum, *length, band, *step, *seed, span, ctx, steps),
+        GeometryKind::Wagon {
+            file,
+            channel,
+            chord,
+            band,
+        } => files::wagon(file, channel, chord, band, span, ctx, steps),
+        GeometryKind::Excitation { file } => files::excitation(file, span, ctx, steps),
+        GeometryKind::ScaleSd { source, sd } => {
+            let p = eval(source, ctx, steps)?;
+            let (scaled, factor) =
+                scale_to_sd(&p, *sd).map_err(|e| signal_error(span, "geometry `scale_sd`", e))?;
+            steps.push(SourceStep::ScaleSd {
+                target_sd_m: *sd,
+                factor,
+            });
+            finite(scaled, "scale_sd", span)
+        }
+        GeometryKind::Sum(parts) => {
+            let mut profiles = Vec::with_capacity(parts.len());
+            for part in parts {
+                profiles.push(eval(part, ctx, steps)?);
+            }
+            let (p, resampled) = sum(&profiles, span)?;
+            steps.push(SourceStep::Sum {
+                parts: profiles.len(),
+                resampled,
+                start_m: p.start_m,
+                step_m: p.step_m,
+                samples: p.len(),
+            });
+            finite(p, "sum", span)
+        }
+        GeometryKind::Cut { source, from, to } => {
+            let p = eval(source, ctx, steps)?;
+            let c = cut(&p, *from, *to).map_err(|e| signal_error(span, "geometry `cut`", e))?;
+            if c.len() < 2 {
+                return Err(ExecError::at(
+                    span,
+                    "cut_too_short",
+                    format!(
+                        "the section {from} … {to} m holds {} sample(s) of a source sampled every {} m",
+                        c.len(),
+                        p.step_m
+                    ),
+                    "a profile needs at least two samples: widen the section",
+                ));
+            }
+            steps.push(SourceStep::Cut {
+                from_m: *from,
+                to_m: *to,
+                samples: c.len(),
+            });
+            finite(c, "cut", span)
+        }
+        GeometryKind::Ramp { source, length } => {
+            let p = eval(source, ctx, steps)?;
+            let span_m = p.end_m() - p.start_m;
+            if *length > span_m {
+                return Err(ExecError::at(
+                    span,
+                    "ramp_too_long",
+                    format!("a {length} m ramp is longer than its {span_m} m source"),
+                    "the ramp fades the source in from its start; make it shorter than the source",
+                ));
+            }
+            let r = ramp_in(&p, *length).map_err(|e| signal_error(span, "geometry `ramp`", e))?;
+            steps.push(SourceStep::Ramp { length_m: *length });
+            finite(r, "ramp", span)
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn psd(
+    spectrum: &Spectrum,
+    length: f64,
+    band: &Band,
+    step: f64,
+    seed: u64,
+    span: Span,
+    ctx: &mut StageCtx,
+    steps: &mut Vec<SourceStep>,
+) -> Result<Profile, ExecError> {
+    let what = format!("geometry `psd` of `{}`", spectrum.name);
+    for (name, v) in [
+        ("a", spectrum.a),
+        ("omega_c", spectrum.omega_c),
+        ("omega_r", spectrum.omega_r),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(ExecError::at(
+                spectrum.span,
+                "out_of_range",
+                format!(
+                    "spectrum `{}`: `{name}` = {v} must be positive",
+                    spectrum.name
+                ),
+                "the ERRI form needs positive A, Ωc and Ωr",
+            ));
+        }
+    }
+    let erri = ErriPsd {
+        a: spectrum.a,
+        omega_c: spectrum.omega_c,
+        omega_r: spectrum.omega_r,
+    };
+    let request = SynthesisRequest {
+        length_m: length,
+        step_m: step,
+        seed,
+        options: SynthesisOptions {
+            band: wavelength_band(band),
+            method: SynthesisMethod::InverseFft,
+        },
+    };
+    let (p, stats) = synthesize(&erri, &request).map_err(|e| signal_error(span, &what, e))?;
+    // The manifest keys seeds and settings by name: the name carries everything that tells
+    // two realisations apart (Table 37 draws four from one spectrum).
+    let key = format!(
+        "geometry psd `{}` seed {seed}, {} m every {} m, band {}–{} m",
+        spectrum.name,
+        significant(length, 6),
+        significant(step, 4),
+        significant(band.min_wavelength, 4),
+        significant(band.max_wavelength, 4)
+    );
+    ctx.seed(key.clone(), seed);
+    ctx.settings(key, &request);
+    let (p, scaled_to) = match spectrum.target_sd {
+        // Declared stand-in spectra (AKFF): every realisation is scaled to the stated sd.
+        Some(sd) => {
+            let (q, f) = scale_to_sd(&p, sd).map_err(|e| signal_error(span, &what, e))?;
+            (q, Some((f, sd)))
+        }
+        None => (p, None),
+    };
+    steps.push(SourceStep::Psd {
+        spectrum: spectrum.name.clone(),
+        seed,
+        request,
+        stats,
+        scaled_to,
+    });
+    finite(p, "psd", span)
+}
+
+/// Relative tolerance for two steps or grid offsets to count as equal.
+const GRID_TOL: f64 = 1e-9;
+
+/// Sum on a common grid. Sources on one grid are added directly; otherwise each is linearly
+/// resampled onto the finest step over the common overlap (the finest step, so no source is
+/// decimated and aliased). Returns the sum and whether resampling was needed.
+fn sum(parts: &[Profile], span: Span) -> Result<(Profile, bool), ExecError> {
+    let Some(first) = parts.first() else {
+        return Err(ExecError::at(
+            span,
+            "empty_sum",
+            "a sum of no sources",
+            "list at least one source: `sum(sources = [a, b])`",
+        ));
+    };
+    let same_grid = parts.iter().all(|p| {
+        let off = (p.start_m - first.start_m) / first.step_m;
+        (p.step_m - first.step_m).abs() <= GRID_TOL * first.step_m
+            && (off - off.round()).abs() <= 1e-6
+    });
+    let start = parts.iter().map(|p| p.start_m).fold(f64::MIN, f64::max);
+    let end = parts.iter().map(|p| p.end_m()).fold(f64::MAX, f64::min);
+    if end <= start {
+        let ranges: Vec<String> = parts
+            .iter()
+            .map(|p| format!("{} … {} m", p.start_m, p.end_m()))
+            .collect();
+        return Err(ExecError::at(
+            span,
+            "no_overlap",
+            format!("the summed sources do not overlap: {}", ranges.join(", ")),
+            "a sum covers the stretch every source covers; cut or shift the sources so they overlap",
+        ));
+    }
+    if same_grid {
+        let refs: Vec<&Profile> = parts.iter().collect();
+        let p = sum_profiles(&refs).map_err(|e| signal_error(span, "geometry `sum`", e))?;
+        return Ok((p, false));
+    }
+    let step = parts.iter().map(|p| p.step_m).fold(f64::MAX, f64::min);
+    let count = ((end - start) / step + 1e-9).floor() as usize + 1;
+    let mut grids = Vec::with_capacity(parts.len());
+    for p in parts {
+        grids.push(
+            resample_linear(p, start, step, count)
+                .map_err(|e| signal_error(span, "geometry `sum` (resampling)", e))?,
+        );
+    }
+    let refs: Vec<&Profile> = grids.iter().collect();
+    let p = sum_profiles(&refs).map_err(|e| signal_error(span, "geometry `sum`", e))?;
+    Ok((p, true))
+}
+
+/// The ERRI direction whose guideline curves fit a geometry source: lateral for a
+/// `Pfeilhöhe` wagon channel or a spectrum named `…lateral…` (the stdlib's names), otherwise
+/// vertical; a sum takes its first source's direction.
+pub fn direction_of(g: &Geometry) -> Direction {
+    match &g.kind {
+        GeometryKind::Wagon { channel, .. } => {
+            if WagonChannel::from_name(channel) == Some(WagonChannel::Pfeilhoehe) {
+                Direction::Lateral
+            } else {
+                Direction::Vertical
+            }
+        }
+        GeometryKind::Psd { spectrum, .. } => {
+            if spectrum.name.to_lowercase().contains("lateral") {
+                Direction::Lateral
+            } else {
+                Direction::Vertical
+            }
+        }
+        GeometryKind::Excitation { .. } => Direction::Vertical,
+        GeometryKind::ScaleSd { source, .. }
+        | GeometryKind::Cut { source, .. }
+        | GeometryKind::Ramp { source, .. } => direction_of(source),
+        GeometryKind::Sum(parts) => parts.first().map_or(Direction::Vertical, direction_of),
+    }
+}

@@ -98,6 +98,13 @@ fn run_stage(
             if wants {
                 sections = rep.sections;
             }
+            if let Ok(v) = serde_json::to_value(&rep.data) {
+                let id: String = name
+                    .chars()
+                    .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+                    .collect();
+                data.push((format!("geometry_{id}"), v));
+            }
             if let Some(e) = rep.excitation {
                 exports.push(e);
             }
@@ -163,10 +170,20 @@ pub fn run_plan(plan: &Plan, scenarios: &[&ir::Scenario]) -> Result<PlanResult, 
         done[i] = Some(d);
     }
     let sims: Vec<usize> = (0..n).filter(|&i| is_sim(i)).collect();
+    let bar = dynamics::progress::sweep_bar(sims.len(), &plan.name);
     let results: Vec<Result<Done, ExecError>> = sims
         .par_iter()
-        .map(|&i| run_stage(plan, i, &outputs, owner[i]))
+        .map(|&i| {
+            let r = run_stage(plan, i, &outputs, owner[i]);
+            if let Some(b) = &bar {
+                b.inc(1);
+            }
+            r
+        })
         .collect();
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
     for (i, r) in sims.into_iter().zip(results) {
         let d = r?;
         outputs[i] = d.output.clone();

@@ -1,0 +1,264 @@
+//! Geometry sources read from data files: the track-recording-wagon export (chord signals,
+//! inverted to absolute geometry) and the MBS excitation table.
+//!
+//! The lateral `Pfeilhöhe` also holds the versine of the design curve. It is not subtracted
+//! from the Radius column, because in the dissertation's sample export that column is derived
+//! from Pfeilhöhe itself: every row has R = a·b/(2|v|) for a symmetric 10 m chord (−3.65 mm ↔
+//! 3425 m, −3.64 mm ↔ 3432 m, −3.62 mm ↔ 3448 m), so removing it would remove the measurement.
+//! The constant versine of a circular curve is removed with the mean; transition curves put
+//! content at wavelengths of tens of metres, which the band limit only partly removes.
+
+use super::{finite, signal_error, wavelength_band, SourceStep};
+use crate::data::excitation::{parse_excitation, LengthUnit};
+use crate::data::wagon::{read_wagon, WagonChannel};
+use crate::data::{DataError, DataErrorKind, SourceText};
+use crate::exec::{ExecError, StageCtx};
+use crate::ir::{Band, Chord, DataFile};
+use crate::report::format::significant;
+use crate::syntax::Span;
+use dvti_signal::{
+    predicted_floor_error, reconstruct, Direction, ErriPsd, Level, Profile, ReconstructParams,
+};
+
+/// Largest relative deviation of one position step from the record's typical (median) step.
+/// Positions are written rounded (0.01 m to the cm); anything beyond 1 % is a gap or a jump.
+const STEP_TOLERANCE: f64 = 0.01;
+
+/// Why a column of positions is not a uniform grid.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum StepProblem {
+    /// Fewer than two samples.
+    TooFew(usize),
+    /// The step from sample `index − 1` to `index` is `found` where `expected` is typical.
+    Gap {
+        index: usize,
+        found: f64,
+        expected: f64,
+    },
+}
+
+/// The grid step of strictly increasing positions: each step must lie within
+/// [`STEP_TOLERANCE`] of the median step. Returns the mean step (first to last position over
+/// the sample count), so that `x0 + i·step` never drifts from the file's positions.
+fn uniform_step(x: &[f64]) -> Result<f64, StepProblem> {
+    let n = x.len();
+    if n < 2 {
+        return Err(StepProblem::TooFew(n));
+    }
+    let d: Vec<f64> = x.windows(2).map(|w| w[1] - w[0]).collect();
+    let mut sorted = d.clone();
+    sorted.sort_by(f64::total_cmp);
+    let median = sorted[sorted.len() / 2];
+    let bad =
+        |s: f64| median.is_nan() || median <= 0.0 || (s - median).abs() > STEP_TOLERANCE * median;
+    if let Some(i) = d.iter().position(|&s| bad(s)) {
+        return Err(StepProblem::Gap {
+            index: i + 1,
+            found: d[i],
+            expected: median,
+        });
+    }
+    Ok((x[n - 1] - x[0]) / (n - 1) as f64)
+}
+
+/// The data error for a step problem; `line_of(k)` gives the 1-based file line of sample `k`.
+fn step_error(
+    path: &std::path::Path,
+    problem: StepProblem,
+    line_of: impl Fn(&SourceText, usize) -> Option<usize>,
+    positions: &[f64],
+) -> DataError {
+    let name = path.display().to_string();
+    match problem {
+        StepProblem::TooFew(n) => DataError::without_location(
+            DataErrorKind::Empty,
+            name,
+            format!("the file holds {n} sample(s); a geometry profile needs at least two"),
+            Some("export a longer section".into()),
+        ),
+        StepProblem::Gap {
+            index,
+            found,
+            expected,
+        } => {
+            let message = format!(
+                "position {} m follows {} m: a step of {} m where the record's step is {} m",
+                positions.get(index).copied().unwrap_or(f64::NAN),
+                positions.get(index - 1).copied().unwrap_or(f64::NAN),
+                significant(found, 6),
+                significant(expected, 6),
+            );
+            let help = Some(
+                "the chord inversion needs equally spaced samples: a gap means missing rows; \
+                 export the section again, or split the record at the gap"
+                    .to_owned(),
+            );
+            // Re-read the file only now, to point at the row.
+            match SourceText::read(path) {
+                Ok(src) => match line_of(&src, index) {
+                    Some(line) => src.error(
+                        DataErrorKind::BadStep,
+                        src.line_span(line),
+                        message,
+                        "step differs here",
+                        help,
+                    ),
+                    None => {
+                        DataError::without_location(DataErrorKind::BadStep, name, message, help)
+                    }
+                },
+                Err(e) => e,
+            }
+        }
+    }
+}
+
+/// A track-recording-wagon chord channel, inverted to absolute geometry and band-limited.
+pub(super) fn wagon(
+    file: &DataFile,
+    channel: &str,
+    chord: &Chord,
+    band: &Band,
+    span: Span,
+    ctx: &mut StageCtx,
+    steps: &mut Vec<SourceStep>,
+) -> Result<Profile, ExecError> {
+    let ch = match WagonChannel::from_name(channel) {
+        Some(c @ (WagonChannel::A1 | WagonChannel::A2 | WagonChannel::Pfeilhoehe)) => c,
+        _ => {
+            return Err(ExecError::at(
+                span,
+                "unknown_channel",
+                format!("`{channel}` is not a chord channel of the wagon export"),
+                "the chord channels are \"A1\", \"A2\" (vertical) and \"Pfeilhöhe\" (lateral)",
+            ))
+        }
+    };
+    let data = read_wagon(&file.path)?;
+    ctx.input(&file.written, &file.path);
+    let step = uniform_step(&data.position_m).map_err(|p| {
+        step_error(
+            &file.path,
+            p,
+            |_, k| data.line.get(k).copied(),
+            &data.position_m,
+        )
+    })?;
+    let what = format!("geometry `wagon` ({channel} of `{}`)", file.written);
+    let versine = Profile::new(data.position_m[0], step, data.channel(ch).to_vec())
+        .map_err(|e| signal_error(span, &what, e))?;
+    let chord = dvti_signal::Chord {
+        rear_m: chord.behind,
+        front_m: chord.ahead,
+    };
+    let params = ReconstructParams {
+        band: wavelength_band(band),
+        ..ReconstructParams::default()
+    };
+    let (p, stats) =
+        reconstruct(&versine, &chord, &params).map_err(|e| signal_error(span, &what, e))?;
+    let direction = if ch == WagonChannel::Pfeilhoehe {
+        Direction::Lateral
+    } else {
+        Direction::Vertical
+    };
+    let floor_error_erri =
+        predicted_floor_error(&ErriPsd::new(direction, Level::Low), &chord, &params)
+            .map_err(|e| signal_error(span, &what, e))?;
+    let key = format!(
+        "geometry wagon `{}` {channel}, chord {} m + {} m, band {}–{} m",
+        file.written,
+        significant(chord.rear_m, 4),
+        significant(chord.front_m, 4),
+        significant(params.band.shortest_m, 4),
+        significant(params.band.longest_m, 4)
+    );
+    ctx.settings(key, &params);
+    steps.push(SourceStep::Wagon {
+        file: file.written.clone(),
+        channel: channel.to_owned(),
+        samples: data.len(),
+        step_m: step,
+        chord,
+        params,
+        stats,
+        floor_error_erri,
+    });
+    finite(p, "wagon", span)
+}
+
+/// 1-based line of the `k`-th data row of an excitation table (rows are the non-blank,
+/// non-`!` lines after `header.end`; the parser has accepted every one of them).
+fn excitation_row_line(src: &SourceText, k: usize) -> Option<usize> {
+    src.lines()
+        .skip_while(|l| l.text.trim() != "header.end")
+        .skip(1)
+        .filter(|l| {
+            let t = l.text.trim();
+            !t.is_empty() && !t.starts_with('!')
+        })
+        .nth(k)
+        .map(|l| l.number)
+}
+
+/// The vertical column (`Delta-z`) of an MBS excitation table. A header without a unit is
+/// read in mm, the unit of the dissertation's sample (recorded in the step).
+pub(super) fn excitation(
+    file: &DataFile,
+    span: Span,
+    ctx: &mut StageCtx,
+    steps: &mut Vec<SourceStep>,
+) -> Result<Profile, ExecError> {
+    let name = file.path.display().to_string();
+    let bytes = std::fs::read(&file.path).map_err(|e| {
+        DataError::without_location(
+            DataErrorKind::Io,
+            name.clone(),
+            format!("cannot read the file: {e}"),
+            Some("check the path; relative paths are taken from the scenario file".into()),
+        )
+    })?;
+    let ex = parse_excitation(&name, &bytes, Some(LengthUnit::Mm))?;
+    ctx.input(&file.written, &file.path);
+    let t = &ex.table;
+    let step =
+        uniform_step(&t.s_m).map_err(|p| step_error(&file.path, p, excitation_row_line, &t.s_m))?;
+    let what = format!("geometry `excitation` (`{}`)", file.written);
+    let p = Profile::new(t.s_m[0], step, t.vertical_m.clone())
+        .map_err(|e| signal_error(span, &what, e))?;
+    steps.push(SourceStep::Excitation {
+        file: file.written.clone(),
+        rows: t.s_m.len(),
+        step_m: step,
+        unit: ex.length_unit.symbol().to_owned(),
+        unit_from_header: ex.unit_from_header,
+    });
+    finite(p, "excitation", span)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn uniform_step_finds_gaps_and_accepts_rounding() {
+        let x: Vec<f64> = (0..1000).map(|i| i as f64 * 0.01).collect();
+        let s = uniform_step(&x).unwrap();
+        assert!((s - 0.01).abs() < 1e-15);
+        let mut g = x.clone();
+        for v in g.iter_mut().skip(400) {
+            *v += 0.05;
+        }
+        match uniform_step(&g) {
+            Err(StepProblem::Gap {
+                index: 400,
+                found,
+                expected,
+            }) => {
+                assert!((found - 0.06).abs() < 1e-12 && (expected - 0.01).abs() < 1e-12);
+            }
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(uniform_step(&x[..1]), Err(StepProblem::TooFew(1)));
+    }
+}

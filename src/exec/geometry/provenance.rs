@@ -1,0 +1,157 @@
+//! The provenance table of a geometry report: one row per evaluated source node, saying what
+//! it did in the engineer's terms (seed, file, chord, floor, scaling).
+
+use super::SourceStep;
+use crate::report::format::{fixed, significant};
+use crate::report::{Cell, Table};
+
+/// Metres → millimetres.
+const MM: f64 = 1e3;
+
+/// One line of text per evaluated node.
+fn describe(step: &SourceStep) -> String {
+    let mm = |m: f64| format!("{} mm", fixed(m * MM, 3));
+    match step {
+        SourceStep::Psd {
+            spectrum,
+            seed,
+            request,
+            stats,
+            scaled_to,
+        } => {
+            let b = request.options.band;
+            let mut s = format!(
+                "spectrum `{spectrum}`, seed {seed}, {} m every {} m, band {}–{} m, {} components \
+                 (inverse FFT, random phases); realised sd {}, √∫S over the band {}",
+                significant(request.length_m, 6),
+                significant(request.step_m, 4),
+                significant(b.shortest_m, 4),
+                significant(b.longest_m, 4),
+                stats.components,
+                mm(stats.realised_sd),
+                mm(stats.band_variance.sqrt()),
+            );
+            if let Some((f, sd)) = scaled_to {
+                s.push_str(&format!(
+                    "; declared stand-in: scaled by {} to sd {}",
+                    significant(*f, 4),
+                    mm(*sd)
+                ));
+            }
+            s
+        }
+        SourceStep::Wagon {
+            file,
+            channel,
+            samples,
+            step_m,
+            chord,
+            params,
+            stats,
+            floor_error_erri,
+        } => {
+            let blind: Vec<String> = stats
+                .blind_wavelengths_m
+                .iter()
+                .map(|l| format!("{} m", significant(*l, 3)))
+                .collect();
+            format!(
+                "{channel} of `{file}`, {samples} samples every {} m; chord {} m behind + {} m \
+                 ahead inverted with floor ε = {} (Tikhonov/Wiener), band {}–{} m; smallest \
+                 gain {} at {} m{}; white-noise gain {}; residual floor error for ERRI-shaped \
+                 geometry {} ({} % of the band sd)",
+                significant(*step_m, 4),
+                significant(chord.rear_m, 4),
+                significant(chord.front_m, 4),
+                significant(params.floor, 3),
+                significant(params.band.shortest_m, 4),
+                significant(params.band.longest_m, 4),
+                significant(stats.min_gain, 3),
+                significant(stats.min_gain_wavelength_m, 4),
+                if blind.is_empty() {
+                    String::new()
+                } else {
+                    format!("; nearly blind (gain < 0.5) at {}", blind.join(", "))
+                },
+                significant(stats.white_noise_gain, 3),
+                mm(floor_error_erri.0),
+                fixed(floor_error_erri.1 * 100.0, 2),
+            ) + if channel.to_lowercase().starts_with("pfeilh") {
+                "; the design curve's versine is not subtracted (the export's Radius column is \
+                 derived from Pfeilhöhe), only the band limit removes it"
+            } else {
+                ""
+            }
+        }
+        SourceStep::Excitation {
+            file,
+            rows,
+            step_m,
+            unit,
+            unit_from_header,
+        } => format!(
+            "Delta-z of `{file}`, {rows} rows every {} m, in {unit}{}",
+            significant(*step_m, 4),
+            if *unit_from_header {
+                " (stated in the header)"
+            } else {
+                " (ASSUMED: the header states no unit; mm as the dissertation's sample)"
+            }
+        ),
+        SourceStep::ScaleSd {
+            target_sd_m,
+            factor,
+        } => format!(
+            "scaled by {} to sd {}",
+            significant(*factor, 4),
+            mm(*target_sd_m)
+        ),
+        SourceStep::Sum {
+            parts,
+            resampled,
+            start_m,
+            step_m,
+            samples,
+        } => format!(
+            "sum of {parts} sources over their overlap from {} m, {samples} samples every {} m{}",
+            fixed(*start_m, 2),
+            significant(*step_m, 4),
+            if *resampled {
+                " (linearly resampled onto the finest step)"
+            } else {
+                ""
+            }
+        ),
+        SourceStep::Cut {
+            from_m,
+            to_m,
+            samples,
+        } => format!(
+            "section {} … {} m, {samples} samples",
+            significant(*from_m, 6),
+            significant(*to_m, 6)
+        ),
+        SourceStep::Ramp { length_m } => format!(
+            "cosine ramp-in over the first {} m",
+            significant(*length_m, 4)
+        ),
+    }
+}
+
+pub(super) fn table(id: &str, name: &str, steps: &[SourceStep]) -> Table {
+    let mut t = Table::new(
+        id,
+        format!("How `{name}` was made (innermost source first)"),
+    )
+    .column("step", None)
+    .column("source", None)
+    .column("what it did", None);
+    for (i, s) in steps.iter().enumerate() {
+        t = t.row(vec![
+            Cell::text((i + 1).to_string()),
+            Cell::text(s.kind()),
+            Cell::text(describe(s)),
+        ]);
+    }
+    t
+}
