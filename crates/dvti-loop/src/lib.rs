@@ -1,1 +1,45 @@
-//! Closing the loop with measured data (under construction).
+//! Closing the loop with measured data (issue 6): residual (model − measured) of a calibrated
+//! base model, tests of whether the residual is structured, candidate model effects with few
+//! parameters fitted jointly with the per-seat stiffness, and evidence-based selection
+//! (held-out error and an information criterion) of the effects the data justify.
+//!
+//! Entry points:
+//! - [`run_loop`]: Benkelman deflection lines ([`dvti_fem::benkelman::DeflectionData`]) →
+//!   [`report::LoopReport`] (errors before/after overall and per seat, evidence table of every
+//!   round, chosen effects with 95 % intervals and locations, residual maps, worst seats'
+//!   lines). Candidates: [`effects::Candidate::static_library`] (`stdlib/effects.dvti`).
+//! - [`run_dynamic_loop`]: a wheel-load time series against a
+//!   [`effects::dynamic::WheelLoadModel`] → [`dynamic_loop::DynamicReport`] (wheel flat
+//!   detected at V/(π·D), fitted, sized; other dynamic signatures detected).
+//! - Building blocks: [`residual`], [`structure`] and [`spectral`] (tests), [`model`] +
+//!   [`evaluate`] (static model with gaps, progressive law, shear coupling, EI factor and
+//!   instrument reference; adjoint sensitivities), [`fit`] (bounded Levenberg–Marquardt).
+//!
+//! No I/O; SI units inside (m, N, N/m, s).
+
+#![warn(missing_docs)]
+
+pub mod banded;
+pub mod dense;
+pub mod dynamic_loop;
+pub mod effects;
+pub mod error;
+pub mod evaluate;
+pub mod fit;
+pub mod measured;
+pub mod model;
+pub mod params;
+pub mod report;
+pub mod residual;
+mod scoring;
+pub mod select;
+pub mod spectral;
+pub mod stats;
+pub mod structure;
+
+pub use dynamic_loop::{run_dynamic_loop, DynamicParams, DynamicReport};
+pub use effects::Candidate;
+pub use error::{LoopError, LoopResult};
+pub use measured::NoiseModel;
+pub use report::{LoopReport, LoopStats};
+pub use select::{run_loop, LoopParams, LoopSetup};

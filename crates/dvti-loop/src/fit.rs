@@ -1,0 +1,569 @@
+//! Joint Levenberg–Marquardt fit of the per-seat stiffness and an effect's few parameters to
+//! (a subset of) the measured points, with box bounds (projected steps and an active set) and
+//! the calibration's Tikhonov term on neighbouring ln-stiffness differences.
+//!
+//! Cost: ½·Σ r² + ½·α·Σ (p_{k+1} − p_k)² over the stiffness chain, r = simulated − measured in
+//! mm. At the optimum it reports the effective parameter count tr((N + αR)⁻¹N) (N = JᵀJ over
+//! the free parameters) for the information criteria, and Jacobian-based standard errors
+//! σ̂·√diag((N + αR)⁻¹) with σ̂² = RSS/(n − p_eff).
+
+use crate::dense::{cholesky, cholesky_solve};
+use crate::error::{check_positive, param, LoopError, LoopResult};
+use crate::evaluate::{Evaluation, Evaluator};
+use crate::model::StaticModel;
+use crate::params::{ParamKind, ParamSpec};
+use serde::{Deserialize, Serialize};
+
+/// Settings of one fit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FitSettings {
+    /// Limit on trial steps (accepted + rejected).
+    pub max_iterations: usize,
+    /// Tikhonov weight α (mm²) on neighbouring ln-stiffness differences (the calibration's).
+    pub regularization: f64,
+    /// Stop when an accepted step lowers the cost by less than this fraction.
+    pub cost_tolerance: f64,
+    /// Stop when the largest step (internal units) is below this.
+    pub step_tolerance: f64,
+    /// Initial Marquardt damping.
+    pub initial_lambda: f64,
+}
+
+impl Default for FitSettings {
+    fn default() -> Self {
+        FitSettings {
+            max_iterations: 80,
+            regularization: 1e-3,
+            cost_tolerance: 1e-9,
+            step_tolerance: 1e-7,
+            initial_lambda: 1e-3,
+        }
+    }
+}
+
+impl FitSettings {
+    /// Checks the settings.
+    pub fn validate(&self) -> LoopResult<()> {
+        if self.max_iterations == 0 {
+            return Err(param("max_iterations", "must be >= 1"));
+        }
+        if !(self.regularization.is_finite() && self.regularization >= 0.0) {
+            return Err(param("regularization", "must be finite and >= 0"));
+        }
+        check_positive("cost_tolerance", self.cost_tolerance)?;
+        check_positive("step_tolerance", self.step_tolerance)?;
+        check_positive("initial_lambda", self.initial_lambda)
+    }
+}
+
+/// Result of one fit.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FitOutcome {
+    /// The fitted model.
+    pub model: StaticModel,
+    /// Parameter values (internal coordinates), in `specs` order.
+    pub values: Vec<f64>,
+    /// The parameters fitted.
+    pub specs: Vec<ParamSpec>,
+    /// Simulated reading of every point (m), fitted or held out.
+    pub predicted: Vec<f64>,
+    /// Residual sum of squares over the fitted points (mm²).
+    pub rss: f64,
+    /// Number of fitted points.
+    pub n_fitted: usize,
+    /// Final cost (mm²).
+    pub cost: f64,
+    /// Accepted steps.
+    pub iterations: usize,
+    /// Rejected trial steps.
+    pub rejected: usize,
+    /// Whether a stopping criterion was met (else: best iterate at the iteration limit).
+    pub converged: bool,
+    /// Why it stopped.
+    pub reason: String,
+    /// Effective number of parameters tr((N + αR)⁻¹N) over the free parameters.
+    pub effective_params: f64,
+    /// Standard error of each parameter (internal units); NaN at a bound.
+    pub std_errors: Vec<f64>,
+    /// Whether each parameter ended on a bound.
+    pub at_bound: Vec<bool>,
+    /// Newton iterations (nonlinear models) over the whole fit.
+    pub newton_iterations: usize,
+    /// Numeric factorisations over the whole fit.
+    pub factorizations: usize,
+    /// Jacobian at the optimum (points × params, mm per internal unit).
+    #[serde(skip)]
+    pub jacobian: Vec<f64>,
+    /// Cholesky factor of A = N + αR over the free parameters, and which they are.
+    #[serde(skip)]
+    pub information: Option<(Vec<usize>, Vec<f64>)>,
+    /// The data part N = JᵀJ over the free parameters (row-major).
+    #[serde(skip)]
+    pub data_information: Vec<f64>,
+}
+
+impl FitOutcome {
+    /// Leverages of the fit: the hat matrix H = J·A⁻¹·Jᵀ entry by entry.
+    pub fn leverage(&self) -> Option<Leverage> {
+        let (free, l) = self.information.as_ref()?;
+        let np = self.specs.len();
+        let nf = free.len();
+        let n = self.predicted.len();
+        if self.jacobian.len() != n * np || nf == 0 {
+            return None;
+        }
+        if self.data_information.len() != nf * nf {
+            return None;
+        }
+        let mut j = vec![0.0; n * nf];
+        let mut b = vec![0.0; n * nf];
+        let mut m = vec![0.0; n * nf];
+        for i in 0..n {
+            let row: Vec<f64> = free.iter().map(|&q| self.jacobian[i * np + q]).collect();
+            let x = cholesky_solve(l, nf, &row);
+            for p in 0..nf {
+                m[i * nf + p] = (0..nf)
+                    .map(|q| self.data_information[p * nf + q] * x[q])
+                    .sum();
+            }
+            j[i * nf..(i + 1) * nf].copy_from_slice(&row);
+            b[i * nf..(i + 1) * nf].copy_from_slice(&x);
+        }
+        Some(Leverage { nf, j, b, m })
+    }
+}
+
+/// Hat-matrix entries H[i, k] = J_i·A⁻¹·J_kᵀ of a fit and of H² (for fit-aware residual
+/// tests: the residual r = (I − H)·ε has E[r·rᵀ] = σ²·(I − 2H + H²)).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Leverage {
+    nf: usize,
+    j: Vec<f64>,
+    /// Rows A⁻¹·J_iᵀ.
+    b: Vec<f64>,
+    /// Rows N·A⁻¹·J_iᵀ.
+    m: Vec<f64>,
+}
+
+impl Leverage {
+    /// H[i, k] (0 for indices out of range).
+    pub fn get(&self, i: usize, k: usize) -> f64 {
+        let n = self.j.len() / self.nf.max(1);
+        if i >= n || k >= n {
+            return 0.0;
+        }
+        let a = &self.j[i * self.nf..(i + 1) * self.nf];
+        let b = &self.b[k * self.nf..(k + 1) * self.nf];
+        a.iter().zip(b).map(|(x, y)| x * y).sum()
+    }
+
+    /// (H²)[i, k] = (A⁻¹J_iᵀ)ᵀ·N·(A⁻¹J_kᵀ) (0 out of range).
+    pub fn get_squared(&self, i: usize, k: usize) -> f64 {
+        let n = self.b.len() / self.nf.max(1);
+        if i >= n || k >= n {
+            return 0.0;
+        }
+        let a = &self.b[i * self.nf..(i + 1) * self.nf];
+        let m = &self.m[k * self.nf..(k + 1) * self.nf];
+        a.iter().zip(m).map(|(x, y)| x * y).sum()
+    }
+}
+
+struct State {
+    eval: Evaluation,
+    cost: f64,
+    rss: f64,
+}
+
+/// Fits `specs` starting from `start` to the points with `train[i]` (all when None).
+pub fn fit(
+    evaluator: &mut Evaluator<'_>,
+    start: &StaticModel,
+    specs: &[ParamSpec],
+    train: Option<&[bool]>,
+    settings: &FitSettings,
+) -> LoopResult<FitOutcome> {
+    settings.validate()?;
+    let prep = evaluator.prepared();
+    let n_pts = prep.points.len();
+    let measured: Vec<f64> = prep.measured();
+    let mask: Vec<bool> = match train {
+        Some(t) if t.len() == n_pts => t.to_vec(),
+        Some(t) => {
+            return Err(param(
+                "train",
+                format!("{} flags for {n_pts} points", t.len()),
+            ))
+        }
+        None => vec![true; n_pts],
+    };
+    let n_fitted = mask.iter().filter(|m| **m).count();
+    if n_fitted == 0 {
+        return Err(LoopError::Data("no points to fit".into()));
+    }
+    for s in specs {
+        if !(s.lower.is_finite() && s.upper.is_finite() && s.lower <= s.upper) {
+            return Err(param(
+                "bounds",
+                format!("{:?}: [{}, {}]", s.kind, s.lower, s.upper),
+            ));
+        }
+    }
+    let kinds: Vec<ParamKind> = specs.iter().map(|s| s.kind).collect();
+    let chain: Vec<usize> = (0..specs.len())
+        .filter(|&q| specs[q].kind.is_stiffness())
+        .collect();
+    let alpha = settings.regularization;
+    let np = specs.len();
+    let mut model = start.clone();
+    let mut p: Vec<f64> = specs
+        .iter()
+        .map(|s| {
+            let v = s.kind.get(&model);
+            if v.is_finite() {
+                v.clamp(s.lower, s.upper)
+            } else {
+                s.lower
+            }
+        })
+        .collect();
+    for (s, &v) in specs.iter().zip(&p) {
+        s.kind.set(&mut model, v);
+    }
+    let (mut newton, mut factorizations) = (0usize, 0usize);
+    let reg = |p: &[f64]| -> f64 {
+        chain
+            .windows(2)
+            .map(|w| (p[w[1]] - p[w[0]]).powi(2))
+            .sum::<f64>()
+    };
+    let score = |e: Evaluation, p: &[f64]| -> State {
+        let rss: f64 = e
+            .predicted
+            .iter()
+            .zip(&measured)
+            .zip(&mask)
+            .filter(|(_, m)| **m)
+            .map(|((s, d), _)| ((s - d) * 1e3).powi(2))
+            .sum();
+        State {
+            cost: 0.5 * rss + 0.5 * alpha * reg(p),
+            rss,
+            eval: e,
+        }
+    };
+    let e0 = evaluator.evaluate(&model, &kinds, true)?;
+    newton += e0.newton_iterations;
+    factorizations += e0.factorizations;
+    let mut current = score(e0, &p);
+    let mut lambda = settings.initial_lambda;
+    let (mut iterations, mut rejected) = (0usize, 0usize);
+    let (mut converged, mut reason) = (false, String::new());
+    while iterations + rejected < settings.max_iterations {
+        let (normal, grad) = normal_equations(&current.eval, &measured, &mask, &p, &chain, alpha);
+        let active: Vec<bool> = (0..np)
+            .map(|q| {
+                let s = &specs[q];
+                (p[q] <= s.lower + 1e-12 && grad[q] > 0.0)
+                    || (p[q] >= s.upper - 1e-12 && grad[q] < 0.0)
+                    || s.lower == s.upper
+            })
+            .collect();
+        let gnorm = (0..np)
+            .filter(|&q| !active[q])
+            .map(|q| grad[q].abs())
+            .fold(0.0, f64::max);
+        if gnorm < 1e-14 {
+            converged = true;
+            reason = "projected gradient vanished".into();
+            break;
+        }
+        let Some(step) = damped_step(&normal, &grad, &active, lambda, np) else {
+            lambda *= 4.0;
+            rejected += 1;
+            continue;
+        };
+        let trial: Vec<f64> = (0..np)
+            .map(|q| (p[q] + step[q]).clamp(specs[q].lower, specs[q].upper))
+            .collect();
+        // Decrease the quadratic model predicts for the (projected) step: when even that is
+        // below the tolerance, the optimum is reached to the requested accuracy.
+        let d: Vec<f64> = (0..np).map(|q| trial[q] - p[q]).collect();
+        let nd: f64 = (0..np)
+            .map(|a| d[a] * (0..np).map(|b| normal[a * np + b] * d[b]).sum::<f64>())
+            .sum();
+        let predicted = -(0..np).map(|q| grad[q] * d[q]).sum::<f64>() - 0.5 * nd;
+        // Only trusted while the step is close to Gauss–Newton's (small damping).
+        if lambda < 1e-2 && predicted >= 0.0 && predicted < settings.cost_tolerance * current.cost {
+            converged = true;
+            reason = format!(
+                "predicted decrease {:.1e} of the cost below tolerance",
+                predicted / current.cost.max(f64::MIN_POSITIVE)
+            );
+            break;
+        }
+        let max_step = (0..np).map(|q| (trial[q] - p[q]).abs()).fold(0.0, f64::max);
+        let mut trial_model = model.clone();
+        for (s, &v) in specs.iter().zip(&trial) {
+            s.kind.set(&mut trial_model, v);
+        }
+        let candidate = match evaluator.evaluate(&trial_model, &kinds, true) {
+            Ok(e) => {
+                newton += e.newton_iterations;
+                factorizations += e.factorizations;
+                Some(score(e, &trial))
+            }
+            // A trial point the model cannot solve (e.g. a non-convergent load case) is a
+            // rejected step, not a failed fit.
+            Err(_) => None,
+        };
+        match candidate {
+            Some(c) if c.cost < current.cost => {
+                let decrease = (current.cost - c.cost) / current.cost.max(f64::MIN_POSITIVE);
+                p = trial;
+                model = trial_model;
+                current = c;
+                lambda = (lambda / 3.0).max(1e-12);
+                iterations += 1;
+                if decrease < settings.cost_tolerance {
+                    converged = true;
+                    reason = format!("relative cost decrease {decrease:.1e}");
+                    break;
+                }
+                if max_step < settings.step_tolerance {
+                    converged = true;
+                    reason = format!("largest step {max_step:.1e}");
+                    break;
+                }
+            }
+            _ => {
+                rejected += 1;
+                lambda *= 4.0;
+                if max_step < settings.step_tolerance || lambda > 1e12 {
+                    converged = max_step < settings.step_tolerance
+                        || gnorm < 1e-8 * current.cost.max(1e-30);
+                    reason = format!(
+                        "no further decrease (step {max_step:.1e}, λ {lambda:.1e}, gradient {gnorm:.1e})"
+                    );
+                    break;
+                }
+            }
+        }
+    }
+    if reason.is_empty() {
+        reason = format!(
+            "iteration limit {} reached; best iterate kept",
+            settings.max_iterations
+        );
+    }
+    // Statistics at the accepted point.
+    let (data_normal, data_grad) = data_normal_equations(&current.eval, &measured, &mask);
+    let (mut normal, mut grad) = (data_normal.clone(), data_grad);
+    add_regularization(&mut normal, &mut grad, &p, &chain, alpha, np);
+    let at_bound: Vec<bool> = (0..np)
+        .map(|q| {
+            let s = &specs[q];
+            let tol = 1e-9 * (1.0 + p[q].abs());
+            (p[q] <= s.lower + tol && grad[q] >= 0.0) || (p[q] >= s.upper - tol && grad[q] <= 0.0)
+        })
+        .collect();
+    let (effective_params, inv_diag, factor) =
+        information(&data_normal, &chain, alpha, &at_bound, np);
+    let dof = (n_fitted as f64 - effective_params).max(1.0);
+    let sigma2 = current.rss / dof;
+    let std_errors = inv_diag
+        .iter()
+        .map(|d| d.map_or(f64::NAN, |v| (sigma2 * v).sqrt()))
+        .collect();
+    Ok(FitOutcome {
+        model,
+        values: p,
+        specs: specs.to_vec(),
+        predicted: current.eval.predicted,
+        rss: current.rss,
+        n_fitted,
+        cost: current.cost,
+        iterations,
+        rejected,
+        converged,
+        reason,
+        effective_params,
+        std_errors,
+        at_bound,
+        newton_iterations: newton,
+        factorizations,
+        jacobian: current.eval.jacobian,
+        data_information: match &factor {
+            Some((free, _)) => free
+                .iter()
+                .flat_map(|&a| free.iter().map(move |&b| (a, b)))
+                .map(|(a, b)| data_normal[a * np + b])
+                .collect(),
+            None => Vec::new(),
+        },
+        information: factor,
+    })
+}
+
+/// Normal matrix JᵀJ + α·DᵀD (dense, row-major) and gradient Jᵀr + α·DᵀD·p over the masked
+/// rows. Rows are sparse in practice (influence decays along the track): entries below
+/// 1e-9 of a row's largest are skipped.
+fn normal_equations(
+    e: &Evaluation,
+    measured: &[f64],
+    mask: &[bool],
+    p: &[f64],
+    chain: &[usize],
+    alpha: f64,
+) -> (Vec<f64>, Vec<f64>) {
+    let (mut normal, mut grad) = data_normal_equations(e, measured, mask);
+    add_regularization(&mut normal, &mut grad, p, chain, alpha, e.n_params);
+    (normal, grad)
+}
+
+/// JᵀJ (dense, row-major, symmetric) and Jᵀr over the masked rows.
+fn data_normal_equations(e: &Evaluation, measured: &[f64], mask: &[bool]) -> (Vec<f64>, Vec<f64>) {
+    let np = e.n_params;
+    let mut normal = vec![0.0; np * np];
+    let mut grad = vec![0.0; np];
+    let mut nz: Vec<(usize, f64)> = Vec::with_capacity(np);
+    for (i, (&m, (&s, &d))) in mask
+        .iter()
+        .zip(e.predicted.iter().zip(measured))
+        .enumerate()
+    {
+        if !m {
+            continue;
+        }
+        let row = &e.jacobian[i * np..(i + 1) * np];
+        let r = (s - d) * 1e3;
+        let big = row.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        nz.clear();
+        nz.extend(
+            row.iter()
+                .enumerate()
+                .filter(|(_, v)| v.abs() > 1e-9 * big)
+                .map(|(q, v)| (q, *v)),
+        );
+        for (a, &(qa, va)) in nz.iter().enumerate() {
+            grad[qa] += va * r;
+            for &(qb, vb) in &nz[a..] {
+                normal[qa * np + qb] += va * vb;
+            }
+        }
+    }
+    // Mirror the upper triangle.
+    for a in 0..np {
+        for b in 0..a {
+            normal[a * np + b] = normal[b * np + a];
+        }
+    }
+    (normal, grad)
+}
+
+/// Adds α·DᵀD and α·DᵀD·p of the stiffness chain.
+fn add_regularization(
+    normal: &mut [f64],
+    grad: &mut [f64],
+    p: &[f64],
+    chain: &[usize],
+    alpha: f64,
+    np: usize,
+) {
+    for w in chain.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let d = p[b] - p[a];
+        grad[a] -= alpha * d;
+        grad[b] += alpha * d;
+        normal[a * np + a] += alpha;
+        normal[b * np + b] += alpha;
+        normal[a * np + b] -= alpha;
+        normal[b * np + a] -= alpha;
+    }
+}
+
+/// Solves (N + λ·diag(N)) δ = −g on the free parameters (active ones held at δ = 0).
+fn damped_step(
+    normal: &[f64],
+    grad: &[f64],
+    active: &[bool],
+    lambda: f64,
+    np: usize,
+) -> Option<Vec<f64>> {
+    let free: Vec<usize> = (0..np).filter(|&q| !active[q]).collect();
+    let nf = free.len();
+    if nf == 0 {
+        return Some(vec![0.0; np]);
+    }
+    let max_diag = free
+        .iter()
+        .map(|&q| normal[q * np + q])
+        .fold(0.0, f64::max)
+        .max(f64::MIN_POSITIVE);
+    let mut a = vec![0.0; nf * nf];
+    let mut b = vec![0.0; nf];
+    for (i, &qi) in free.iter().enumerate() {
+        for (j, &qj) in free.iter().enumerate() {
+            a[i * nf + j] = normal[qi * np + qj];
+        }
+        let d = normal[qi * np + qi].max(1e-9 * max_diag);
+        a[i * nf + i] += lambda * d + 1e-12 * max_diag;
+        b[i] = -grad[qi];
+    }
+    let l = cholesky(&a, nf)?;
+    let x = cholesky_solve(&l, nf, &b);
+    if x.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let mut step = vec![0.0; np];
+    for (i, &q) in free.iter().enumerate() {
+        step[q] = x[i];
+    }
+    Some(step)
+}
+
+/// Free parameters and the Cholesky factor of A over them.
+type FreeFactor = (Vec<usize>, Vec<f64>);
+
+/// Effective parameter count tr(A⁻¹·N) and diag(A⁻¹) over the free parameters, with N the
+/// data part JᵀJ and A = N + α·DᵀD.
+fn information(
+    data: &[f64],
+    chain: &[usize],
+    alpha: f64,
+    at_bound: &[bool],
+    np: usize,
+) -> (f64, Vec<Option<f64>>, Option<FreeFactor>) {
+    let mut full = data.to_vec();
+    let mut dummy = vec![0.0; np];
+    add_regularization(&mut full, &mut dummy, &vec![0.0; np], chain, alpha, np);
+    let free: Vec<usize> = (0..np).filter(|&q| !at_bound[q]).collect();
+    let nf = free.len();
+    let mut inv_diag = vec![None; np];
+    if nf == 0 {
+        return (0.0, inv_diag, None);
+    }
+    let mut a = vec![0.0; nf * nf];
+    for (i, &qi) in free.iter().enumerate() {
+        for (j, &qj) in free.iter().enumerate() {
+            a[i * nf + j] = full[qi * np + qj];
+        }
+    }
+    let max_diag = (0..nf).map(|i| a[i * nf + i]).fold(0.0, f64::max);
+    for i in 0..nf {
+        a[i * nf + i] += 1e-12 * max_diag.max(f64::MIN_POSITIVE);
+    }
+    let Some(l) = cholesky(&a, nf) else {
+        return (nf as f64, inv_diag, None);
+    };
+    let mut trace = 0.0;
+    for (i, &q) in free.iter().enumerate() {
+        let mut e = vec![0.0; nf];
+        e[i] = 1.0;
+        inv_diag[q] = Some(cholesky_solve(&l, nf, &e)[i]);
+        // Column i of N restricted to the free parameters.
+        let col: Vec<f64> = free.iter().map(|&qj| data[qj * np + q]).collect();
+        trace += cholesky_solve(&l, nf, &col)[i];
+    }
+    (trace, inv_diag, Some((free, l)))
+}
