@@ -131,6 +131,7 @@ fn two_writes_are_byte_identical_except_timing() {
     let expected: Vec<&str> = vec![
         "data/dlf.json",
         "data/settings.json",
+        "exports/excitation.txt",
         "figures/dlf_speed.svg",
         "figures/residuals.svg",
         "manifest.json",
