@@ -21,7 +21,10 @@ pub fn run(file: &Path) -> ExitCode {
         return ExitCode::FAILURE;
     };
     if module.scenarios.is_empty() && module.studies.is_empty() {
-        eprintln!("dvti explain: {} declares no scenario or study", module.file);
+        eprintln!(
+            "dvti explain: {} declares no scenario or study",
+            module.file
+        );
         return ExitCode::FAILURE;
     }
     for sc in &module.scenarios {

@@ -14,7 +14,8 @@ use std::path::Path;
 /// studies) and assembles the bundle. `source_text` is the file as written; the manifest
 /// records its canonical (formatted) form and sha256.
 pub fn build_bundle(module: &ir::Module, source_text: &str) -> Result<Bundle, ExecError> {
-    let canonical = crate::syntax::format_source(source_text).unwrap_or_else(|_| source_text.to_string());
+    let canonical =
+        crate::syntax::format_source(source_text).unwrap_or_else(|_| source_text.to_string());
     let name = Path::new(&module.file)
         .file_stem()
         .and_then(|s| s.to_str())
@@ -53,11 +54,13 @@ pub fn build_bundle(module: &ir::Module, source_text: &str) -> Result<Bundle, Ex
         let scenarios: Vec<&ir::Scenario> = st.runs.iter().map(|r| &r.scenario).collect();
         let r = run_plan(&plan, &scenarios)?;
         let summary = study::sections(st, &plan, &r.outputs)?;
-        bundle_sections.push(Section::new(format!("Study `{}`", st.name)).paragraph(format!(
-            "{} runs, {} stages after sharing identical work.",
-            st.runs.len(),
-            plan.stages.len()
-        )));
+        bundle_sections.push(
+            Section::new(format!("Study `{}`", st.name)).paragraph(format!(
+                "{} runs, {} stages after sharing identical work.",
+                st.runs.len(),
+                plan.stages.len()
+            )),
+        );
         bundle_sections.extend(summary.sections);
         all.data.extend(summary.data);
         all.ctx.merge(r.outcome.ctx);
@@ -94,7 +97,9 @@ pub fn build_bundle(module: &ir::Module, source_text: &str) -> Result<Bundle, Ex
             bundle.exports.push((n, t));
         }
     }
-    bundle.add_data("scenario_ir", module).map_err(|e| ExecError::Io(e.to_string()))?;
+    bundle
+        .add_data("scenario_ir", module)
+        .map_err(|e| ExecError::Io(e.to_string()))?;
     for (stage, wall) in &all.timing {
         bundle.timing.push(stage.clone(), *wall);
     }

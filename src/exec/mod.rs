@@ -13,13 +13,13 @@
 //! - [`dynamics`]: vehicle modes, modal track and the time simulations (Models 2–4);
 //! - [`study`]: the X/Y/Z sweeps.
 
+pub mod bundle;
 pub mod closed_form;
 pub mod dynamics;
 pub mod geometry;
+pub mod runner;
 pub mod stiffness;
 pub mod study;
-pub mod runner;
-pub mod bundle;
 
 mod error;
 pub use error::ExecError;
