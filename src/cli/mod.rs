@@ -10,6 +10,8 @@ mod explain;
 mod fmt;
 mod run;
 
+pub use run::render_exec_error;
+
 /// dvti: dynamic vehicle-track interaction from declarative `.dvti` scenarios.
 #[derive(Debug, Parser)]
 #[command(name = "dvti", version, about)]
