@@ -1,0 +1,605 @@
+//! `Simulate` stage: the vehicle over rigid track (Model 2), quasi-static over the modal track
+//! (Model 3) or at speed over the modal track (Model 4), with the geometry profile under
+//! every wheel, then the post-processing of [`super::post`].
+//!
+//! - Time step: the scenario's `time_step`, else [`DEFAULT_DT`]; with a declared
+//!   `simulation_frequency` (Table 37) the step is shortened so that the output sampling is an
+//!   integer decimation of it. An undeclared step the contact cannot take is replaced once by
+//!   90 % of the solver's largest admissible step; a declared one is a diagnostic naming the
+//!   contact frequency and that step.
+//! - Model 3 is a sequence of static equilibria every [`QUASI_STATIC_STEP`] (or
+//!   speed/simulation_frequency) along the track, the limit of the dissertation's 1 m/s run; no
+//!   filter (the 20 Hz corner is meaningless at crawling speed).
+//! - A symmetric vehicle (two wheels per wheelset) on identical rails simulates rail 0 and
+//!   mirrors rail 1 (`mirror_rails`).
+//! - The static wheel load of the DLF is the scenario's `wheel_load` (the dissertation's
+//!   105 kN), else each wheel's own static load.
+
+use super::frame::RunFrame;
+use super::post::{self, Distribution, Spectrum, PERCENTILE};
+use super::track::{frame_of, profile_of, spacing_of, BuiltTrack};
+use super::vehicle::{convert, vehicle_error};
+use super::{file_id, modes_for, report, DynOutput};
+use crate::exec::runner::StageOutput;
+use crate::exec::{check_finite, ExecError, StageCtx};
+use crate::ir;
+use crate::plan::{Plan, StageKind};
+use dvti_dyn::{
+    simulate, BodyKind, BodyPoint, ContactLoss, CosimParams, CosimStats, DynError, PostParams,
+    Profile, RailInput, RailPointRequest, RunKind, TrackModel, WheelHistory, WheelStatistics,
+};
+use serde::Serialize;
+use std::sync::Arc;
+
+/// Time step when the scenario declares none, s (the modal track's contact admits about
+/// 1.7e-4 s for the locomotive).
+pub const DEFAULT_DT: f64 = 1e-4;
+/// Distance between the quasi-static equilibria of Model 3, m (a sixth of a 0.6 m bay).
+pub const QUASI_STATIC_STEP: f64 = 0.1;
+/// Highest frequency of the unfiltered spectrum in the report, Hz (or 2.5·V/a if higher).
+const RAW_SPECTRUM_MAX_HZ: f64 = 100.0;
+
+/// Rail deflection at one point of the track.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DeflectionPoint {
+    /// Run coordinate, m.
+    pub x: f64,
+    /// Largest deflection (downward) during the evaluation window, m.
+    pub max: f64,
+}
+
+/// Vertical acceleration of one body centre over the evaluation window (unfiltered).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AccelerationSummary {
+    /// Body.
+    pub body: String,
+    /// Root mean square, m/s².
+    pub rms: f64,
+    /// Largest magnitude, m/s².
+    pub max_abs: f64,
+}
+
+/// A post-processed run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SimulationResult {
+    /// Scenario name.
+    pub scenario: String,
+    /// Model run.
+    pub model: ir::Model,
+    /// Vehicle name.
+    pub vehicle: String,
+    /// Where the run lies.
+    pub frame: RunFrame,
+    /// Integration step, s (quasi-static: the time between equilibria at the nominal speed).
+    pub dt_s: f64,
+    /// Output sampling of the signals and statistics, Hz.
+    pub output_rate_hz: f64,
+    /// Decimation from the integration rate to the output rate.
+    pub decimation: usize,
+    /// An undeclared default step that was too coarse and replaced, s.
+    pub replaced_step_s: Option<f64>,
+    /// `rigid` or `modal`.
+    pub track_kind: String,
+    /// The modal track, when flexible.
+    pub track: Option<TrackInfo>,
+    /// Seat spacing of the scenario's track, m.
+    pub sleeper_spacing_m: Option<f64>,
+    /// Sleeper-passing frequency V/a, Hz.
+    pub sleeper_passing_hz: Option<f64>,
+    /// Low-pass (cut-off Hz, Butterworth order) of the wheel force, applied forward and
+    /// backward (zero phase); `None` for quasi-static runs.
+    pub filter: Option<(f64, usize)>,
+    /// The declared static wheel load of the DLF, N.
+    pub declared_static_load_n: Option<f64>,
+    /// Quantile of DLF_p.
+    pub percentile: f64,
+    /// Statistics of every wheel (N, %).
+    pub wheels: Vec<WheelStatistics>,
+    /// Wheels' longitudinal positions in the vehicle frame, m.
+    pub wheel_x: Vec<f64>,
+    /// Index of the reference (leading) wheel in `wheels`.
+    pub reference_wheel: usize,
+    /// Spectrum of the reference wheel's filtered force (banded), kN²/Hz.
+    pub esd: Spectrum,
+    /// Spectrum of its unfiltered force at the integration rate (banded), kN²/Hz.
+    pub esd_unfiltered: Spectrum,
+    /// Frequency distribution of the reference wheel's filtered force.
+    pub distribution: Distribution,
+    /// Contact losses longer than the solver's threshold (1 ms).
+    pub contact_losses: Vec<ContactLoss>,
+    /// Critical speed of the track, m/s.
+    pub critical_speed_m_s: Option<f64>,
+    /// The speed is at or above it.
+    pub above_critical_speed: bool,
+    /// Highest wheel–rail contact frequency, Hz.
+    pub contact_frequency_hz: f64,
+    /// Largest admissible time step, s.
+    pub max_step_s: f64,
+    /// Solver counters.
+    pub stats: CosimStats,
+    /// Rail deflection at interview points (flexible track).
+    pub deflections: Vec<DeflectionPoint>,
+    /// Body accelerations.
+    pub accelerations: Vec<AccelerationSummary>,
+    /// Reference positions of the output samples, m (not serialised).
+    #[serde(skip)]
+    pub position: Vec<f64>,
+    /// Filtered (quasi-static: raw) force of every wheel at the output rate, N (not
+    /// serialised).
+    #[serde(skip)]
+    pub force: Vec<Vec<f64>>,
+    /// Rail deflection histories at the interview points, output rate, m (not serialised).
+    #[serde(skip)]
+    pub deflection_series: Vec<Vec<f64>>,
+}
+
+/// What a run used of its modal track.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TrackInfo {
+    /// IR track name.
+    pub name: String,
+    /// Modes kept.
+    pub modes: usize,
+    /// Seats.
+    pub seats: usize,
+    /// Region seats, run coordinates, m.
+    pub region: (f64, f64),
+    /// Runs sharing the condensed track.
+    pub shared_by: usize,
+}
+
+impl SimulationResult {
+    /// The reference wheel's statistics.
+    pub fn reference(&self) -> Option<&WheelStatistics> {
+        self.wheels.get(self.reference_wheel)
+    }
+
+    /// DLF of the reference wheel, %.
+    pub fn dlf_percent(&self) -> f64 {
+        self.reference().map_or(f64::NAN, |w| w.dlf_percent)
+    }
+}
+
+/// The modal track built for this scenario's track position.
+fn track_input<'a>(
+    plan: &Plan,
+    id: usize,
+    sc: &ir::Scenario,
+    outputs: &'a [StageOutput],
+) -> Option<&'a Arc<BuiltTrack>> {
+    plan.stages[id]
+        .inputs
+        .iter()
+        .find_map(|&j| match (&plan.stages[j].kind, outputs.get(j)) {
+            (StageKind::TrackModes { .. }, Some(StageOutput::Dyn(d))) => d
+                .tracks
+                .iter()
+                .find(|b| b.track_position.to_bits() == sc.track_position.to_bits()),
+            _ => None,
+        })
+}
+
+/// Step and decimation for a largest step `dt_max` and an output rate.
+fn step_grid(dt_max: f64, rate: Option<f64>, declared: bool) -> (f64, usize) {
+    match rate {
+        Some(f) if f > 0.0 && f.is_finite() => {
+            let ratio = 1.0 / (f * dt_max);
+            if declared {
+                (dt_max, ratio.round().max(1.0) as usize)
+            } else {
+                let n = (ratio - 1e-9).ceil().max(1.0) as usize;
+                (1.0 / (f * n as f64), n)
+            }
+        }
+        _ => (dt_max, 1),
+    }
+}
+
+/// Interview points for rail deflection: seats at ¼, ½ and ¾ of the region's part inside the
+/// evaluation window (or of the window).
+fn interview_points(b: &BuiltTrack, f: &RunFrame) -> Vec<f64> {
+    let (lo, hi) = (b.region.0.max(f.window.0), b.region.1.min(f.window.1));
+    let (lo, hi) = if hi > lo { (lo, hi) } else { f.window };
+    let mut out: Vec<f64> = [0.25, 0.5, 0.75]
+        .iter()
+        .map(|q| {
+            let x = lo + q * (hi - lo);
+            b.seat_x
+                .iter()
+                .copied()
+                .min_by(|a, c| (a - x).abs().total_cmp(&(c - x).abs()))
+                .unwrap_or(x)
+        })
+        .collect();
+    out.dedup_by(|a, b| a.to_bits() == b.to_bits());
+    out
+}
+
+/// A dynamics error of the run as a diagnostic at the scenario.
+fn sim_error(sc: &ir::Scenario, v: &ir::Vehicle, e: DynError) -> ExecError {
+    let stage = format!("simulate {}", sc.name);
+    match e {
+        DynError::StepTooCoarse { max_step, .. } => ExecError::at(
+            sc.span,
+            "step_too_coarse",
+            format!("stage `{stage}`: {e}"),
+            format!(
+                "declare `time_step = {:.4} ms` or less (or leave it out: the stage then \
+                 chooses an admissible step)",
+                (max_step * 1e7).floor() / 1e4
+            ),
+        ),
+        DynError::NonFinite { .. } => ExecError::at(
+            sc.span,
+            "non_finite",
+            format!("stage `{stage}`: {e}"),
+            "the integration diverged; reduce `time_step` or check the vehicle's and track's values",
+        ),
+        DynError::Body { .. } | DynError::Element { .. } | DynError::Vehicle(_) => {
+            vehicle_error(v, e)
+        }
+        other => ExecError::solver(sc.span, &stage, other),
+    }
+}
+
+/// Runs the stage.
+pub fn run(
+    plan: &Plan,
+    id: usize,
+    sc: &ir::Scenario,
+    outputs: &[StageOutput],
+    ctx: &mut StageCtx,
+) -> Result<DynOutput, ExecError> {
+    let v = sc.vehicle.as_ref().ok_or_else(|| {
+        ExecError::at(
+            sc.span,
+            "missing_vehicle",
+            format!("scenario `{}` simulates without a vehicle", sc.name),
+            "declare `vehicle = locomotive_bobo`",
+        )
+    })?;
+    let c = convert(v)?;
+    let built = match sc.model {
+        ir::Model::Rigid => None,
+        _ => Some(track_input(plan, id, sc, outputs).ok_or_else(|| {
+            ExecError::at(
+                sc.span,
+                "missing_track",
+                format!(
+                    "scenario `{}` runs on flexible track but has no modal track",
+                    sc.name
+                ),
+                "declare `track = …` (model = flexible and quasi_static need one)",
+            )
+        })?),
+    };
+    let profile = profile_of(plan, id, outputs);
+    let frame = frame_of(sc, profile, built.map(|b| b.region))?;
+    let model = built.map_or_else(|| Arc::new(TrackModel::Rigid), |b| b.model.clone());
+    let irregularity = profile.map(Profile::from_signal);
+    let rail = RailInput {
+        track: model,
+        offset: 0.0,
+        irregularity,
+    };
+    let rails = if c.two_rails {
+        vec![rail.clone(), rail]
+    } else {
+        vec![rail]
+    };
+    let quasi = sc.model == ir::Model::QuasiStatic;
+    let qs_step = sc
+        .simulation_frequency
+        .map_or(QUASI_STATIC_STEP, |f| frame.speed / f);
+    let deflect_at: Vec<RailPointRequest> = built
+        .map(|b| {
+            interview_points(b, &frame)
+                .into_iter()
+                .map(|x| RailPointRequest { rail: 0, x })
+                .collect()
+        })
+        .unwrap_or_default();
+    let rigid_bodies: Vec<BodyPoint> = c
+        .vehicle
+        .bodies
+        .iter()
+        .enumerate()
+        .filter(|(_, b)| b.kind == BodyKind::Rigid)
+        .map(|(body, _)| BodyPoint { body, dx: 0.0 })
+        .collect();
+    let declared = sc.time_step;
+    let (mut dt, mut n_dec) = if quasi {
+        (qs_step / frame.speed, 1)
+    } else {
+        step_grid(
+            declared.unwrap_or(DEFAULT_DT),
+            sc.simulation_frequency,
+            declared.is_some(),
+        )
+    };
+    let params_for = |dt: f64| CosimParams {
+        speed: frame.speed,
+        start: frame.start,
+        distance: frame.distance,
+        dt,
+        wheel_profile: c.profile,
+        mirror_rails: c.two_rails,
+        filter_wheel_force: false,
+        kind: if quasi {
+            RunKind::QuasiStatic { step: qs_step }
+        } else {
+            RunKind::Dynamic
+        },
+        rail_deflection_at: deflect_at.clone(),
+        body_acceleration_at: rigid_bodies.clone(),
+        ..CosimParams::default()
+    };
+    let mut replaced = None;
+    let mut params = params_for(dt);
+    let first = simulate(&c.vehicle, &rails, &params);
+    let (out, stats) = match first {
+        Err(DynError::StepTooCoarse { max_step, .. }) if declared.is_none() && !quasi => {
+            replaced = Some(dt);
+            (dt, n_dec) = step_grid(0.9 * max_step, sc.simulation_frequency, false);
+            params = params_for(dt);
+            simulate(&c.vehicle, &rails, &params).map_err(|e| sim_error(sc, v, e))?
+        }
+        other => other.map_err(|e| sim_error(sc, v, e))?,
+    };
+    ctx.settings(format!("simulate.{}", sc.name), &params);
+
+    if out.wheels.is_empty() {
+        return Err(ExecError::at(
+            v.span,
+            "vehicle",
+            format!("vehicle `{}` has no wheel on the rail", v.name),
+            "declare at least one `wheelset`",
+        ));
+    }
+    // Filter at the integration rate, then decimate.
+    let rate = out.sample_rate_hz;
+    let raw: Vec<&[f64]> = out.wheels.iter().map(|w| w.force.as_slice()).collect();
+    let filter = (!quasi).then_some((sc.filter_cutoff, sc.filter_order));
+    // Mirrored wheels carry their twin's force exactly: filter each distinct history once.
+    let mut index = vec![0usize; raw.len()];
+    let mut distinct: Vec<&[f64]> = Vec::new();
+    for i in 0..raw.len() {
+        index[i] = match (0..i).find(|&j| raw[j] == raw[i]) {
+            Some(j) => index[j],
+            None => {
+                distinct.push(raw[i]);
+                distinct.len() - 1
+            }
+        };
+    }
+    let filtered_distinct = match filter {
+        Some((fc, order)) => post::low_pass(&distinct, rate, fc, order).map_err(|e| {
+            ExecError::at(
+                sc.span,
+                "filter",
+                format!(
+                    "scenario `{}`: the {fc} Hz wheel-force filter at {rate:.1} Hz sampling: {e}",
+                    sc.name
+                ),
+                "the cut-off must lie below half the integration rate",
+            )
+        })?,
+        None => distinct.iter().map(|d| d.to_vec()).collect(),
+    };
+    for (w, &k) in out.wheels.iter().zip(&index) {
+        let f = &filtered_distinct[k];
+        check_finite(
+            f,
+            &format!("simulate {}", sc.name),
+            &format!("the force of wheel `{}`", w.name),
+            sc.span,
+        )?;
+    }
+    let position = post::decimate(&out.position, n_dec);
+    let force: Vec<Vec<f64>> = index
+        .iter()
+        .map(|&k| post::decimate(&filtered_distinct[k], n_dec))
+        .collect();
+    drop(filtered_distinct);
+    let output_rate = rate / n_dec as f64;
+    let post_params = PostParams {
+        from_position: frame.window.0,
+        to_position: frame.window.1,
+        use_filtered: true,
+        percentile: Some(PERCENTILE),
+        static_load: sc.wheel_load,
+    };
+    ctx.settings(format!("post.{}", sc.name), &post_params);
+    let mut wheels = Vec::with_capacity(out.wheels.len());
+    for (w, f) in out.wheels.iter().zip(&force) {
+        let h = WheelHistory {
+            name: w.name.clone(),
+            rail: w.rail,
+            x_offset: w.x_offset,
+            static_load: w.static_load,
+            force: post::decimate(&w.force, n_dec),
+            filtered: Some(f.clone()),
+        };
+        wheels.push(
+            dvti_dyn::wheel_statistics_of(&h, &position, &post_params)
+                .map_err(|e| sim_error(sc, v, e))?,
+        );
+    }
+    let wheel_x: Vec<f64> = out.wheels.iter().map(|w| w.x_offset).collect();
+    let reference_wheel =
+        wheel_x
+            .iter()
+            .enumerate()
+            .fold(0, |best, (i, x)| if *x > wheel_x[best] { i } else { best });
+    let spacing = sc
+        .track
+        .as_ref()
+        .map(spacing_of)
+        .filter(|a| a.is_finite() && *a > 0.0);
+    let passing = spacing.map(|a| frame.speed / a);
+    let (esd, esd_unfiltered) = if quasi {
+        (Spectrum::default(), Spectrum::default())
+    } else {
+        spectra(
+            &force[reference_wheel],
+            &position,
+            output_rate,
+            raw[reference_wheel],
+            &out.position,
+            rate,
+            &frame,
+            passing,
+        )
+        .map_err(|e| ExecError::solver(sc.span, "wheel-force spectrum", e))?
+    };
+    let ref_window = post::window(
+        &force[reference_wheel],
+        &position,
+        frame.window.0,
+        frame.window.1,
+    );
+    let distribution = post::distribution(&ref_window)
+        .map_err(|e| ExecError::solver(sc.span, "wheel-force distribution", e))?;
+    let deflection_series: Vec<Vec<f64>> = out
+        .rail_deflection
+        .iter()
+        .map(|d| post::decimate(&d.deflection, n_dec))
+        .collect();
+    let deflections = out
+        .rail_deflection
+        .iter()
+        .map(|d| DeflectionPoint {
+            x: d.x,
+            max: post::window(&d.deflection, &out.position, frame.window.0, frame.window.1)
+                .into_iter()
+                .fold(f64::NEG_INFINITY, f64::max),
+        })
+        .collect();
+    let accelerations = out
+        .body_acceleration
+        .iter()
+        .map(|a| {
+            let w = post::window(
+                &a.acceleration,
+                &out.position,
+                frame.window.0,
+                frame.window.1,
+            );
+            let n = w.len().max(1) as f64;
+            AccelerationSummary {
+                body: a.body.clone(),
+                rms: (w.iter().map(|x| x * x).sum::<f64>() / n).sqrt(),
+                max_abs: w.iter().fold(0.0f64, |m, x| m.max(x.abs())),
+            }
+        })
+        .collect();
+    let critical = out
+        .critical_speed
+        .iter()
+        .flatten()
+        .copied()
+        .reduce(f64::min);
+    let mut result = SimulationResult {
+        scenario: sc.name.clone(),
+        model: sc.model,
+        vehicle: v.name.clone(),
+        frame,
+        dt_s: dt,
+        output_rate_hz: output_rate,
+        decimation: n_dec,
+        replaced_step_s: replaced,
+        track_kind: rails[0].track.kind().to_string(),
+        track: built.map(|b| TrackInfo {
+            name: b.track.clone(),
+            modes: b.stats.n_modes,
+            seats: b.seats,
+            region: b.region,
+            shared_by: b.users.len(),
+        }),
+        sleeper_spacing_m: spacing,
+        sleeper_passing_hz: passing,
+        filter,
+        declared_static_load_n: sc.wheel_load,
+        percentile: PERCENTILE,
+        wheels,
+        wheel_x,
+        reference_wheel,
+        esd,
+        esd_unfiltered,
+        distribution,
+        contact_losses: out.contact_losses.clone(),
+        critical_speed_m_s: critical,
+        above_critical_speed: !out.warnings.is_empty(),
+        contact_frequency_hz: out.contact_frequency_hz,
+        max_step_s: out.max_step,
+        stats,
+        deflections,
+        accelerations,
+        position,
+        force,
+        deflection_series,
+    };
+    drop(out);
+    let mut dyn_out = DynOutput::default();
+    if !plan.runs.is_empty() {
+        // A study keeps statistics and spectra only; the signals would hold memory for
+        // every run of the sweep.
+        result.position = Vec::new();
+        result.force = Vec::new();
+        result.deflection_series = Vec::new();
+    } else {
+        let markers = modes_for(plan, outputs, v)
+            .map(|m| m.markers())
+            .unwrap_or_default();
+        dyn_out.sections = report::sections(sc, &result, &markers)?;
+        dyn_out.data.push((
+            format!("{}_simulation", file_id(&sc.name)),
+            serde_json::to_value(&result).unwrap_or(serde_json::Value::Null),
+        ));
+    }
+    dyn_out.simulation = Some(Arc::new(result));
+    Ok(dyn_out)
+}
+
+/// Banded spectra of the reference wheel: filtered force at the output rate and unfiltered
+/// force at the integration rate, both over the evaluation window.
+#[allow(clippy::too_many_arguments)]
+fn spectra(
+    filtered: &[f64],
+    position: &[f64],
+    rate: f64,
+    raw: &[f64],
+    raw_position: &[f64],
+    raw_rate: f64,
+    frame: &RunFrame,
+    passing: Option<f64>,
+) -> Result<(Spectrum, Spectrum), String> {
+    let (a, b) = frame.window;
+    let f = post::esd(&post::window(filtered, position, a, b), rate)?;
+    let r = post::esd(&post::window(raw, raw_position, a, b), raw_rate)?;
+    let top = passing.map_or(RAW_SPECTRUM_MAX_HZ, |p| (2.5 * p).max(RAW_SPECTRUM_MAX_HZ));
+    Ok((
+        post::banded(&f, 2.0 * f.resolution, rate / 2.0),
+        post::banded(&r, 2.0 * r.resolution, top.min(raw_rate / 2.0)),
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// 500 Hz output from a 1e-4 s largest step: 20 steps per sample exactly; a declared step
+    /// keeps its value.
+    #[test]
+    fn step_grid_decimates_exactly() {
+        let (dt, n) = step_grid(1e-4, Some(500.0), false);
+        assert_eq!(n, 20);
+        assert!((dt - 1e-4).abs() < 1e-15);
+        let (dt, n) = step_grid(1.5e-4, Some(250.0), false);
+        assert_eq!(n, 27);
+        assert!(dt <= 1.5e-4 && (1.0 / (dt * n as f64) - 250.0).abs() < 1e-9);
+        let (dt, n) = step_grid(5e-5, Some(1000.0), true);
+        assert_eq!((dt, n), (5e-5, 20));
+        assert_eq!(step_grid(1e-4, None, false), (1e-4, 1));
+    }
+}

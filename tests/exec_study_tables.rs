@@ -1,0 +1,123 @@
+//! A tiny DVTI_XYZ study through the exec path (2 speeds × Y 0/1 × Z 0/1, short runs, few
+//! track modes): the Tables 38–41 layouts with blank cells for runs the study does not have,
+//! Table 40's labelled comparison with the dissertation, Table 41's DB 1993 column computed by
+//! `analytic::db1993`, the ESD overlay of the hybrid runs, and sharing of stages.
+
+mod exec_dynamics_support;
+
+use dvti::exec::runner::run_plan;
+use dvti::exec::study;
+use dvti::plan::{plan_study, StageKind};
+use dvti::report::Table;
+use exec_dynamics_support as sup;
+
+fn text() -> String {
+    format!(
+        "{}
+let g1 = scale_sd(psd(erri_low_vertical, length = 120 m, band = 0.5 m .. 50 m, seed = 11), 1.0 mm)
+let z1 = stand_in(sd = 0.20 mm, mean = 1.05 mm, seats = 20, seed = 21)
+
+scenario base {{
+  model = flexible
+  vehicle = locomotive_bobo
+  track = uniform
+  speed = 100 km/h
+  wheel_load = 105 kN
+  track_modes = 30
+  track_position = 40 m
+  run_length = 60 m
+  reports = [wheel_load_statistics, esd]
+}}
+
+study tiny {{
+  base = base
+  x {{
+    speed = [80 km/h, 120 km/h]
+    simulation_frequency = [250 Hz, 400 Hz]
+  }}
+  y {{
+    geometry = [g1]
+  }}
+  z {{
+    stiffness = [z1]
+  }}
+  runs = [grid(x = 1 .. 2, y = 0 .. 1, z = 0 .. 1)]
+  reports = [dlf_table, esd]
+}}
+",
+        sup::header(20)
+    )
+}
+
+fn render(t: &Table) -> String {
+    let mut s = format!("{} — {}\n", t.id, t.caption);
+    let head: Vec<String> = t.columns.iter().map(|c| c.heading()).collect();
+    s.push_str(&format!("| {} |\n", head.join(" | ")));
+    for row in &t.rows {
+        let cells: Vec<String> = row.iter().map(|c| c.render()).collect();
+        s.push_str(&format!("| {} |\n", cells.join(" | ")));
+    }
+    s
+}
+
+#[test]
+fn tiny_study_gives_the_dissertation_table_layouts() {
+    let m = sup::module(&text());
+    let st = m.study("tiny").expect("study");
+    assert_eq!(st.runs.len(), 8);
+    let plan = plan_study(st);
+    // Stages shared by hash: one geometry, two tracks (uniform, stand-in), two modal tracks,
+    // one vehicle, eight simulations.
+    let count = |tag: &str| plan.stages.iter().filter(|s| s.kind.tag() == tag).count();
+    assert_eq!(count("geometry"), 1);
+    assert_eq!(count("fem-track"), 2);
+    assert_eq!(count("track-modes"), 2);
+    assert_eq!(count("vehicle-modes"), 1);
+    assert_eq!(count("simulate"), 8);
+    let scenarios: Vec<&dvti::ir::Scenario> = st.runs.iter().map(|r| &r.scenario).collect();
+    let r = run_plan(&plan, &scenarios).expect("study runs");
+    let summary = study::sections(st, &plan, &r.outputs).expect("summary");
+    let tables: Vec<&Table> = summary.sections.iter().flat_map(|s| &s.tables).collect();
+    let ids: Vec<&str> = tables.iter().map(|t| t.id.as_str()).collect();
+    assert_eq!(
+        ids,
+        vec![
+            "tiny_runs",
+            "tiny_table38",
+            "tiny_table39",
+            "tiny_table40",
+            "tiny_table41"
+        ]
+    );
+    // Every modal track was condensed once and shared by the runs of its stiffness level.
+    for (i, s) in plan.stages.iter().enumerate() {
+        if let (StageKind::TrackModes { .. }, dvti::exec::runner::StageOutput::Dyn(d)) =
+            (&s.kind, &r.outputs[i])
+        {
+            assert_eq!(d.tracks.len(), 1);
+            assert_eq!(d.tracks[0].users.len(), 4, "{:?}", d.tracks[0].users);
+        }
+    }
+    // Perfect geometry on uniform track (run 100/200): DLF at the static level of the
+    // masses (102.5 kN against the declared 105 kN: −2.4 %), within 0.1 % of it.
+    let dlf100 = tables[0].rows[0][7].render();
+    assert_eq!(tables[0].rows[0][0].render(), "100");
+    assert_eq!(dlf100, "-2.4", "perfect run DLF");
+    // Table 41: DB 1993 with n = 0.10 (Y = 1) at 80 km/h: φ = 1 + 20/380, DLF = 31.6 %.
+    let t41 = tables[4];
+    assert_eq!(t41.rows[0][4].render(), "1.053");
+    assert_eq!(t41.rows[0][5].render(), "31.6");
+    // ESD overlay of each hybrid run with its two partners.
+    let figs: Vec<&str> = summary
+        .sections
+        .iter()
+        .flat_map(|s| s.figures.iter().map(|f| f.id.as_str()))
+        .collect();
+    assert_eq!(figs, vec!["tiny_esd_111", "tiny_esd_211"]);
+    let snapshot: String = tables[1..]
+        .iter()
+        .map(|t| render(t))
+        .collect::<Vec<_>>()
+        .join("\n");
+    insta::assert_snapshot!("tiny_study_tables", snapshot);
+}
