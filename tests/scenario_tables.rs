@@ -12,7 +12,11 @@ use dvti::resolve::check_files;
 fn tables_of(file: &str) -> String {
     let path = format!("{}/scenarios/{file}", env!("CARGO_MANIFEST_DIR"));
     let checked = check_files(&[path.as_str()]);
-    assert!(!checked.has_errors(), "{}", dvti::diag::render_plain(&checked.diagnostics));
+    assert!(
+        !checked.has_errors(),
+        "{}",
+        dvti::diag::render_plain(&checked.diagnostics)
+    );
     let text = std::fs::read_to_string(&path).unwrap();
     let bundle = build_bundle(&checked.modules[0], &text).unwrap();
     let mut out = String::new();
