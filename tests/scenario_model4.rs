@@ -1,0 +1,56 @@
+//! Table 35 layout from the shipped scenario `scenarios/model4_section4.dvti`: the section-4
+//! inside rail calibrated against the real Benkelman file, condensed to 150 modes, the
+//! locomotive at 160 km/h over the declared 2012/2014 geometry stand-ins, with and without the
+//! calibrated stiffness. The rounded wheel-load statistics are snapshotted; the physics checks
+//! (static load, finite statistics) are asserted.
+//!
+//! The dissertation's Table 35 (DLF 18.3 / 20.7 % geometry only, 14.3 / 19.9 % with stiffness)
+//! used the measured geometry, which is not published: the stand-ins have the same sd but not
+//! the same shape, so only the order of magnitude is comparable and no tolerance on it is
+//! asserted here.
+
+use dvti::exec::bundle::build_bundle;
+use dvti::report::render::table_csv;
+use dvti::resolve::check_files;
+
+#[test]
+fn table35_layout_from_the_scenario() {
+    let path = format!(
+        "{}/scenarios/model4_section4.dvti",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let checked = check_files(&[path.as_str()]);
+    assert!(
+        !checked.has_errors(),
+        "{}",
+        dvti::diag::render_plain(&checked.diagnostics)
+    );
+    let text = std::fs::read_to_string(&path).unwrap();
+    let bundle = build_bundle(&checked.modules[0], &text).unwrap();
+    let mut out = String::new();
+    let mut dlfs = Vec::new();
+    for s in &bundle.sections {
+        for t in s
+            .tables
+            .iter()
+            .filter(|t| t.id.ends_with("wheel_statistics"))
+        {
+            out.push_str(&format!("## {}\n{}\n", t.id, table_csv(t).unwrap()));
+            let dlf_col = t.columns.iter().position(|c| c.name == "DLF").unwrap();
+            let mean_col = t.columns.iter().position(|c| c.name == "mean").unwrap();
+            for row in &t.rows {
+                let num = |c: &dvti::report::Cell| match c {
+                    dvti::report::Cell::Number { value, .. } => *value,
+                    _ => f64::NAN,
+                };
+                // Mean wheel load = the locomotive's static wheel load (83.6 t · g / 8 =
+                // 102.5 kN) within 0.5 %: the run neither gains nor loses load on average.
+                assert!((num(&row[mean_col]) - 102.5).abs() < 0.5, "mean {row:?}");
+                dlfs.push(num(&row[dlf_col]));
+            }
+        }
+    }
+    assert_eq!(dlfs.len(), 4 * 8, "four scenarios, eight wheels each");
+    assert!(dlfs.iter().all(|d| d.is_finite() && *d > 0.0 && *d < 60.0));
+    insta::assert_snapshot!("table35_wheel_statistics", out);
+}
