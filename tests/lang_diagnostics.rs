@@ -84,6 +84,8 @@ fn every_fixture_is_tested() {
         "psd_without_seed",
         "unconnected_body",
         "unknown_field",
+        // Checks clean; fails when its data file is read (tests/exec_error_fixtures.rs).
+        "malformed_csv_row",
     ];
     for entry in std::fs::read_dir("tests/fixtures/errors").unwrap() {
         let p = entry.unwrap().path();
