@@ -49,6 +49,18 @@ fixture!(mass_as_force, "dvti::wrong_unit");
 fixture!(psd_without_seed, "dvti::missing_argument");
 fixture!(unconnected_body, "dvti::unconnected_body");
 fixture!(unknown_field, "dvti::unknown_field");
+fixture!(
+    loop_effect_settings,
+    "dvti::wrong_unit",
+    "dvti::unknown_field",
+    "dvti::out_of_range",
+    "dvti::missing_field"
+);
+fixture!(
+    loop_unknown_physics,
+    "dvti::unknown_name",
+    "dvti::wrong_type"
+);
 
 /// The partner of the cycle fixture reports the same cycle from its side.
 #[test]
@@ -84,6 +96,8 @@ fn every_fixture_is_tested() {
         "psd_without_seed",
         "unconnected_body",
         "unknown_field",
+        "loop_effect_settings",
+        "loop_unknown_physics",
         // Checks clean; fails when its data file is read (tests/exec_error_fixtures.rs).
         "malformed_csv_row",
     ];

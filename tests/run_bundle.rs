@@ -89,6 +89,11 @@ fn calibration_bundle_is_byte_identical_across_runs() {
 }
 
 #[test]
+fn loop_bundle_is_byte_identical_across_runs() {
+    assert_identical_runs("loop_real_data.dvti");
+}
+
+#[test]
 fn manifest_records_input_hashes_and_canonical_text() {
     let tmp = tempfile::tempdir().unwrap();
     let out = run(

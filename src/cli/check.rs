@@ -23,6 +23,8 @@ pub fn run(args: &[PathBuf]) -> ExitCode {
         };
         count(m.scenarios.len(), "scenario", "scenarios");
         count(m.studies.len(), "study", "studies");
+        count(m.loops.len(), "loop", "loops");
+        count(m.effects.len(), "effect", "effects");
         count(m.tracks.len(), "track", "tracks");
         count(m.vehicles.len(), "vehicle", "vehicles");
         count(m.rails.len(), "rail", "rails");

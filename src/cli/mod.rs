@@ -45,6 +45,16 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Close the loop with measured data: run the file's `loop` blocks (base model fit,
+    /// residual structure tests, candidate effects chosen by held-out error and BIC) and
+    /// write a report bundle with the errors before and after.
+    Loop {
+        /// The file with `loop` blocks.
+        file: PathBuf,
+        /// Where the bundle goes (default: `out/<file stem>`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Print the compiled stage graph (stages, inputs, content hashes).
     Explain {
         /// The scenario file.
@@ -58,7 +68,8 @@ pub fn main() -> ExitCode {
     match cli.command {
         Command::Check { files } => check::run(&files),
         Command::Fmt { check, files } => fmt::run(&files, check),
-        Command::Run { file, out } => run::run(&file, out.as_deref()),
+        Command::Run { file, out } => run::run(&file, out.as_deref(), run::Mode::Run),
+        Command::Loop { file, out } => run::run(&file, out.as_deref(), run::Mode::Loop),
         Command::Explain { file } => explain::run(&file),
     }
 }

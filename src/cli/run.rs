@@ -1,4 +1,5 @@
-//! `dvti run FILE [--out DIR]`: compile, execute, write the report bundle.
+//! `dvti run FILE [--out DIR]` and `dvti loop FILE [--out DIR]`: compile, execute, write
+//! the report bundle.
 
 use crate::diag::render_terminal;
 use crate::exec::bundle::build_bundle;
@@ -47,8 +48,22 @@ pub fn default_out(file: &Path) -> PathBuf {
     Path::new("out").join(stem)
 }
 
-/// Runs `dvti run`.
-pub fn run(file: &Path, out: Option<&Path>) -> ExitCode {
+/// Which command runs: `dvti run` (everything the file declares) or `dvti loop` (the same
+/// bundle, but the file must declare a `loop`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// `dvti run`.
+    Run,
+    /// `dvti loop`.
+    Loop,
+}
+
+/// Runs `dvti run` or `dvti loop`.
+pub fn run(file: &Path, out: Option<&Path>, mode: Mode) -> ExitCode {
+    let cmd = match mode {
+        Mode::Run => "dvti run",
+        Mode::Loop => "dvti loop",
+    };
     let checked = check_files(&[file]);
     let color = color();
     if !checked.diagnostics.is_empty() {
@@ -60,14 +75,21 @@ pub fn run(file: &Path, out: Option<&Path>) -> ExitCode {
     let Some(module) = checked.modules.first() else {
         return ExitCode::FAILURE;
     };
-    if module.scenarios.is_empty() && module.studies.is_empty() {
-        eprintln!("dvti run: {} declares no scenario or study", module.file);
+    if mode == Mode::Loop && module.loops.is_empty() {
+        eprintln!(
+            "{cmd}: {} declares no `loop` block (write `loop name {{ model = …, candidates = effects }}`)",
+            module.file
+        );
+        return ExitCode::FAILURE;
+    }
+    if module.scenarios.is_empty() && module.studies.is_empty() && module.loops.is_empty() {
+        eprintln!("{cmd}: {} declares no scenario, study or loop", module.file);
         return ExitCode::FAILURE;
     }
     let text = match std::fs::read_to_string(file) {
         Ok(t) => t,
         Err(e) => {
-            eprintln!("dvti run: cannot read {}: {e}", file.display());
+            eprintln!("{cmd}: cannot read {}: {e}", file.display());
             return ExitCode::FAILURE;
         }
     };
@@ -75,18 +97,18 @@ pub fn run(file: &Path, out: Option<&Path>) -> ExitCode {
         Ok(b) => b,
         Err(e) => {
             eprint!("{}", render_exec_error(e, &checked.sources, color));
-            eprintln!("dvti run: failed; no bundle was written");
+            eprintln!("{cmd}: failed; no bundle was written");
             return ExitCode::FAILURE;
         }
     };
     let out = out.map_or_else(|| default_out(file), Path::to_path_buf);
     match write_bundle(&bundle, &out) {
         Ok(path) => {
-            println!("dvti run: bundle written to {}", path.display());
+            println!("{cmd}: bundle written to {}", path.display());
             ExitCode::SUCCESS
         }
         Err(e) => {
-            eprintln!("dvti run: cannot write the bundle: {e}");
+            eprintln!("{cmd}: cannot write the bundle: {e}");
             ExitCode::FAILURE
         }
     }

@@ -1,5 +1,5 @@
 //! From a checked file to a report bundle: plan every scenario and study, run the plans and
-//! assemble the [`Bundle`] (the caller writes it with [`crate::report::write_bundle`]).
+//! the loops, and assemble the [`Bundle`] (the caller writes it with [`crate::report::write_bundle`]).
 
 use super::runner::run_plan;
 use super::study;
@@ -65,6 +65,16 @@ pub fn build_bundle(module: &ir::Module, source_text: &str) -> Result<Bundle, Ex
         all.data.extend(summary.data);
         all.ctx.merge(r.outcome.ctx);
         all.timing.extend(r.outcome.timing);
+    }
+
+    for l in &module.loops {
+        let r = super::closed_loop::run_closed_loop(l)?;
+        let mut secs = r.sections;
+        disambiguate(&mut secs, &bundle_sections, &l.name);
+        bundle_sections.extend(secs);
+        all.data.extend(r.data);
+        all.ctx.merge(r.ctx);
+        all.timing.extend(r.timing);
     }
 
     // Manifest: inputs (deduplicated, sorted by the manifest), seeds, settings.

@@ -11,10 +11,12 @@
 //! - [`stiffness`]: Benkelman data → calibrated FEM track (Model 1) and its report;
 //! - [`geometry`]: geometry sources → irregularity profiles and their report;
 //! - [`dynamics`]: vehicle modes, modal track and the time simulations (Models 2–4);
-//! - [`study`]: the X/Y/Z sweeps.
+//! - [`study`]: the X/Y/Z sweeps;
+//! - [`closed_loop`]: `loop` blocks, measured data against the model and candidate effects.
 
 pub mod bundle;
 pub mod closed_form;
+pub mod closed_loop;
 pub mod dynamics;
 pub mod geometry;
 pub mod runner;

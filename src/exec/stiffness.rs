@@ -18,7 +18,7 @@
 //! Layout of every track built here: `boundary_seats` seats at each end around the measured
 //! (or declared) section, whose first seat sits at x = 0.
 
-mod benkelman;
+pub mod benkelman;
 mod convert;
 mod lines;
 pub mod reference;
@@ -28,6 +28,7 @@ mod statistics;
 mod tables;
 
 pub use convert::{fem_mesh, fem_rail, seat_template, DEFAULT_OVERHANG};
+pub use report::file_id;
 pub use stand_in::StandIn;
 
 use super::{ExecError, StageCtx};
@@ -270,6 +271,58 @@ fn calibrate(
         .collect();
     super::check_finite(&k, "stiffness", "the calibrated seat stiffness", span)?;
     Ok((calibration, note))
+}
+
+/// What the loop needs of a track with a Benkelman source: the measured lines, the
+/// calibration model, and the least-squares calibrator's settings (the track's, or the FEM
+/// crate's defaults when it declares the dissertation procedure or nothing; the note says
+/// which). `None` when the track has no Benkelman source.
+pub fn loop_base(
+    track: &ir::Track,
+    ctx: &mut StageCtx,
+) -> Result<
+    Option<(
+        benkelman::Measured,
+        CalibrationSetup,
+        LeastSquaresParams,
+        String,
+    )>,
+    ExecError,
+> {
+    let Some(StiffnessKind::Benkelman { file, wheel_load }) =
+        track.stiffness.as_ref().map(|s| &s.kind)
+    else {
+        return Ok(None);
+    };
+    let measured = benkelman::read(file, *wheel_load, track, ctx)?;
+    let setup = convert::calibration_setup(track, &measured)?;
+    let mut params = LeastSquaresParams::default();
+    let note = match &track.calibration {
+        Some(ir::Calibration::LeastSquares {
+            regularisation,
+            max_iterations,
+            ..
+        }) => {
+            // The IR weighs in m², the FEM crate in mm².
+            params.regularization = regularisation * 1e6;
+            params.max_iterations = *max_iterations;
+            format!(
+                "Base model: least squares as declared for track `{}`.",
+                track.name
+            )
+        }
+        Some(ir::Calibration::Dissertation { .. }) => format!(
+            "Track `{}` declares the dissertation procedure; the loop fits its base model by \
+             least squares (FEM crate defaults), which it refits jointly with every candidate.",
+            track.name
+        ),
+        None => format!(
+            "Track `{}` declares no calibration: least squares with the FEM crate's defaults.",
+            track.name
+        ),
+    };
+    ctx.settings(format!("loop.{}.base_calibration", track.name), &params);
+    Ok(Some((measured, setup, params, note)))
 }
 
 /// The calibrated layer the IR selects.

@@ -7,12 +7,14 @@
 //! one can be planned without looking anything up.
 
 mod analysis;
+mod closed_loop;
 mod geometry;
 mod scenario;
 mod track;
 mod vehicle;
 
 pub use analysis::*;
+pub use closed_loop::*;
 pub use geometry::*;
 pub use scenario::*;
 pub use track::*;
@@ -45,12 +47,21 @@ pub struct Module {
     pub scenarios: Vec<Scenario>,
     /// `study` blocks.
     pub studies: Vec<Study>,
+    /// `effect` blocks (candidate model extensions of the loop).
+    pub effects: Vec<Effect>,
+    /// `loop` blocks (closing the loop with measured data).
+    pub loops: Vec<ClosedLoop>,
 }
 
 impl Module {
     /// The scenario with this name.
     pub fn scenario(&self, name: &str) -> Option<&Scenario> {
         self.scenarios.iter().find(|s| s.name == name)
+    }
+
+    /// The loop with this name.
+    pub fn closed_loop(&self, name: &str) -> Option<&ClosedLoop> {
+        self.loops.iter().find(|l| l.name == name)
     }
 
     /// The study with this name.

@@ -12,6 +12,7 @@ use std::path::{Component, Path, PathBuf};
 
 /// The stdlib modules compiled into the binary (used when no stdlib folder is found).
 pub(crate) const EMBEDDED_STDLIB: &[(&str, &str)] = &[
+    ("effects", include_str!("../../stdlib/effects.dvti")),
     ("pads", include_str!("../../stdlib/pads.dvti")),
     ("rails", include_str!("../../stdlib/rails.dvti")),
     ("sleepers", include_str!("../../stdlib/sleepers.dvti")),

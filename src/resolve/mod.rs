@@ -205,6 +205,15 @@ fn resolve_module(
                 let VKind::Record(rec) = &v.kind else {
                     continue;
                 };
+                // `candidates = effects` in a loop names a module: its `effect` blocks.
+                let library = match rec.field("candidates").map(|f| &f.value) {
+                    Some(value::Value {
+                        kind: VKind::Namespace(mm, _),
+                        span,
+                        ..
+                    }) if b.kind.name == "loop" => Some(ev.effects_of(*mm, *span)),
+                    _ => None,
+                };
                 let mut cx = Cx { diags };
                 match b.kind.name.as_str() {
                     "rail" => out.rails.extend(typing::rail(&mut cx, rec)),
@@ -214,6 +223,8 @@ fn resolve_module(
                     "spectrum" => out.spectra.extend(typing::spectrum(&mut cx, rec)),
                     "vehicle" => out.vehicles.extend(typing::vehicle(&mut cx, rec)),
                     "scenario" => out.scenarios.extend(typing::scenario(&mut cx, rec)),
+                    "effect" => out.effects.extend(typing::effect(&mut cx, rec)),
+                    "loop" => out.loops.extend(typing::closed_loop(&mut cx, rec, library)),
                     _ => out.studies.extend(typing::study(&mut cx, rec)),
                 }
             }

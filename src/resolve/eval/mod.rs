@@ -50,7 +50,7 @@ const MAX_CALL_DEPTH: usize = 128;
 
 /// The block kinds a file may declare at top level.
 pub(crate) const TOP_KINDS: &[&str] = &[
-    "rail", "pad", "sleeper", "track", "spectrum", "vehicle", "scenario", "study",
+    "rail", "pad", "sleeper", "track", "spectrum", "vehicle", "scenario", "study", "effect", "loop",
 ];
 
 impl<'a> Evaluator<'a> {
@@ -219,6 +219,28 @@ impl<'a> Evaluator<'a> {
         self.depth -= 1;
         self.slots[m].insert(name.to_string(), Slot::Done(v.clone()));
         Some(v)
+    }
+
+    /// The `effect` blocks of module `m` in source order (a loop's `candidates = effects`).
+    pub fn effects_of(&mut self, m: ModuleId, use_span: Span) -> Vec<Value> {
+        let loaded = self.loaded;
+        let Some(ast) = loaded.modules.get(m).and_then(|md| md.ast.as_ref()) else {
+            return Vec::new();
+        };
+        let names: Vec<&str> = ast
+            .items
+            .iter()
+            .filter_map(|it| match &it.kind {
+                ItemKind::Block(b) if b.kind.name == "effect" => {
+                    b.name.as_ref().map(|n| n.name.as_str())
+                }
+                _ => None,
+            })
+            .collect();
+        names
+            .into_iter()
+            .filter_map(|n| self.item(m, n, use_span))
+            .collect()
     }
 
     /// Names a module defines (its own items), for suggestions.

@@ -5,11 +5,13 @@
 //! problems of a block; a struct is only built when all its parts are valid.
 
 mod analysis;
+mod closed_loop;
 mod geometry;
 mod scenario;
 mod track;
 mod vehicle;
 
+pub(crate) use closed_loop::{closed_loop, effect};
 pub(crate) use geometry::geometry;
 pub(crate) use scenario::{scenario, study};
 pub(crate) use track::{calibration, layer, rail, sleeper, stiffness_source, track};

@@ -1,0 +1,362 @@
+//! `effect` blocks (candidate model extensions) and `loop` blocks (measured data, base model,
+//! candidates, selection margin) → [`Effect`] and [`ClosedLoop`].
+//!
+//! An effect names its physics with `physics = …`; its other fields are the settings of that
+//! physics in dvti-loop (bounds as ranges `lo .. hi`). A user extends the library by
+//! extending a stdlib block: `effect wide_void extends effects.voided_sleeper { max_gap = 6 mm }`.
+
+use super::{decl_span, list, num, record, symbol, track, Cx, Fields, Limit};
+use crate::diag::Diagnostic;
+use crate::ir::{ClosedLoop, Effect, LoopSubject, StiffnessKind};
+use crate::resolve::builtins::PHYSICS;
+use crate::resolve::value::{Record, VKind, Value};
+use crate::units::Dim;
+use dvti_loop::effects::dynamic::{DynamicCandidate, WheelFlatSettings};
+use dvti_loop::effects::{
+    BendingSettings, InstrumentSettings, ProgressiveSettings, ShearSettings, VoidSettings,
+};
+use dvti_loop::Candidate;
+
+/// An `effect` block.
+pub(crate) fn effect(cx: &mut Cx<'_>, rec: &Record) -> Option<Effect> {
+    let mut f = Fields::new(rec);
+    let physics = f
+        .req(cx, "physics", "support_gap")
+        .and_then(|v| symbol(cx, v, "physics", PHYSICS));
+    // Read every field before giving up, so one pass reports all problems.
+    let candidate = physics.and_then(|p| settings(cx, &mut f, p));
+    f.finish(cx);
+    Some(Effect {
+        name: rec.name.clone().unwrap_or_else(|| "effect".into()),
+        candidate: candidate?,
+        span: decl_span(rec),
+    })
+}
+
+/// The settings of one physics.
+fn settings(cx: &mut Cx<'_>, f: &mut Fields<'_>, physics: &str) -> Option<Candidate> {
+    Some(match physics {
+        "support_gap" => {
+            let d = VoidSettings::default();
+            let max_gap = f.num_or(
+                cx,
+                "max_gap",
+                Dim::LENGTH,
+                Limit::Positive,
+                "3 mm",
+                d.max_gap,
+            );
+            let initial_gap = f.num_or(
+                cx,
+                "initial_gap",
+                Dim::LENGTH,
+                Limit::Positive,
+                "0.1 mm",
+                d.initial_gap,
+            );
+            let screen = f.count_or(cx, "screen_seats", 1, d.screen_seats as u64);
+            let levels = f.count_or(cx, "needs_load_levels", 1, d.needs_load_levels as u64);
+            Candidate::VoidedSleeper(VoidSettings {
+                max_gap: max_gap?,
+                initial_gap: initial_gap?,
+                screen_seats: usize::try_from(screen?).ok()?,
+                needs_load_levels: usize::try_from(levels?).ok()?,
+            })
+        }
+        "progressive_layer" => {
+            let d = ProgressiveSettings::default();
+            let b = bounds_or(cx, f, "beta_bounds", Dim::NONE, "-0.3 .. 10", d.beta_bounds);
+            let init = f.num_or(
+                cx,
+                "initial_beta",
+                Dim::NONE,
+                Limit::Any,
+                "0.2",
+                d.initial_beta,
+            );
+            let dref = f.num_or(
+                cx,
+                "delta_ref",
+                Dim::LENGTH,
+                Limit::Positive,
+                "1 mm",
+                d.delta_ref,
+            );
+            let levels = f.count_or(cx, "needs_load_levels", 1, d.needs_load_levels as u64);
+            Candidate::Progressive(ProgressiveSettings {
+                beta_bounds: b?,
+                initial_beta: init?,
+                delta_ref: dref?,
+                needs_load_levels: usize::try_from(levels?).ok()?,
+            })
+        }
+        "pasternak_shear" => {
+            let d = ShearSettings::default();
+            let b = bounds_or(
+                cx,
+                f,
+                "bounds",
+                Dim::STIFFNESS,
+                "0.1 MN/m .. 2000 MN/m",
+                d.bounds,
+            );
+            let init = match f.opt("initial") {
+                None => Some(d.initial.clone()),
+                Some(v) => super::num_list(
+                    cx,
+                    v,
+                    Dim::STIFFNESS,
+                    Limit::Positive,
+                    "initial",
+                    "[5 MN/m, 78 MN/m]",
+                ),
+            };
+            Candidate::ShearCoupling(ShearSettings {
+                bounds: b?,
+                initial: init?,
+            })
+        }
+        "bending_factor" => {
+            let d = BendingSettings::default();
+            let b = bounds_or(cx, f, "bounds", Dim::NONE, "0.2 .. 5", d.bounds);
+            Candidate::BendingFactor(BendingSettings { bounds: b? })
+        }
+        "reference_foot" => {
+            let d = InstrumentSettings::default();
+            let w = bounds_or(cx, f, "weight_bounds", Dim::NONE, "0 .. 1", d.weight_bounds);
+            let maxd = f.num_or(
+                cx,
+                "max_distance",
+                Dim::LENGTH,
+                Limit::Positive,
+                "6 m",
+                d.max_distance,
+            );
+            let step = f.num_or(
+                cx,
+                "distance_step",
+                Dim::LENGTH,
+                Limit::Positive,
+                "0.3 m",
+                d.distance_step,
+            );
+            let starts = f.count_or(cx, "starts", 1, d.starts as u64);
+            Candidate::InstrumentReference(InstrumentSettings {
+                weight_bounds: w?,
+                max_distance: maxd?,
+                distance_step: step?,
+                starts: usize::try_from(starts?).ok()?,
+            })
+        }
+        "periodic_flat" => {
+            let d = WheelFlatSettings::default();
+            let depth = f.num_or(
+                cx,
+                "max_depth",
+                Dim::LENGTH,
+                Limit::Positive,
+                "3 mm",
+                d.max_depth,
+            );
+            let harmonics = f.count_or(cx, "harmonics", 1, d.harmonics as u64);
+            let steps = f.count_or(cx, "depth_steps", 1, d.depth_steps as u64);
+            let grid = f.count_or(cx, "position_grid", 1, d.position_grid as u64);
+            Candidate::Dynamic(DynamicCandidate::WheelFlat(WheelFlatSettings {
+                max_depth: depth?,
+                harmonics: usize::try_from(harmonics?).ok()?,
+                depth_steps: usize::try_from(steps?).ok()?,
+                position_grid: usize::try_from(grid?).ok()?,
+                ..d
+            }))
+        }
+        "sleeper_passing" => Candidate::Dynamic(DynamicCandidate::DiscreteSupport),
+        "local_transient" => Candidate::Dynamic(DynamicCandidate::DippedJoint),
+        _ => Candidate::Dynamic(DynamicCandidate::StiffnessTransition),
+    })
+}
+
+/// A range `lo .. hi` of quantities of dimension `dim` with lo < hi, or the default.
+fn bounds_or(
+    cx: &mut Cx<'_>,
+    f: &mut Fields<'_>,
+    key: &'static str,
+    dim: Dim,
+    example: &str,
+    default: (f64, f64),
+) -> Option<(f64, f64)> {
+    let Some(v) = f.opt(key) else {
+        return Some(default);
+    };
+    let VKind::Range { start, end, step } = &v.kind else {
+        if !matches!(v.kind, VKind::Error) {
+            cx.err(
+                Diagnostic::error(
+                    "wrong_type",
+                    format!("`{key}` must be a range, found {}", v.describe()),
+                )
+                .with_label(v.span, format!("this is {}", v.describe()))
+                .with_help(format!("write the bounds as `{key} = {example}`")),
+            );
+        }
+        return None;
+    };
+    if let Some(st) = step {
+        cx.err(
+            Diagnostic::error("wrong_type", format!("the bounds `{key}` have no `step`"))
+                .with_label(st.span, "remove this")
+                .with_help(format!("write `{key} = {example}`")),
+        );
+        return None;
+    }
+    let lo = num(cx, start, dim, Limit::Any, key, example);
+    let hi = num(cx, end, dim, Limit::Any, key, example);
+    let (lo, hi) = (lo?, hi?);
+    if lo >= hi {
+        cx.err(
+            Diagnostic::error("out_of_range", format!("the bounds `{key}` are empty"))
+                .with_label(v.span, "the lower bound is not below the upper one")
+                .with_help(format!("write the lower bound first: `{key} = {example}`")),
+        );
+        return None;
+    }
+    Some((lo, hi))
+}
+
+/// A `loop` block. `library`: the `effect` blocks of a module when `candidates` names one
+/// (`candidates = effects`), expanded by the caller.
+pub(crate) fn closed_loop(
+    cx: &mut Cx<'_>,
+    rec: &Record,
+    library: Option<Vec<Value>>,
+) -> Option<ClosedLoop> {
+    let mut f = Fields::new(rec);
+    let model = f
+        .req(cx, "model", "sections.section4_inside")
+        .and_then(|v| record(cx, v, "track", "model"))
+        .and_then(|r| track(cx, r));
+    let measured = match f.opt("measured") {
+        None => Some(None),
+        Some(v) => super::stiffness_source(cx, v, "measured").map(Some),
+    };
+    let candidates = f.req(cx, "candidates", "effects").and_then(|v| {
+        let items = match (&v.kind, library) {
+            (VKind::Namespace(..), Some(lib)) => lib,
+            _ => list(cx, v, "candidates")?,
+        };
+        let mut out = Vec::with_capacity(items.len());
+        let mut ok = true;
+        for i in &items {
+            let rec = match &i.kind {
+                VKind::Record(r) if r.kind == "effect" => Some(r),
+                VKind::Error => None,
+                _ => {
+                    cx.err(
+                        Diagnostic::error(
+                            "wrong_type",
+                            format!("a candidate must be an `effect` block, found {}", i.describe()),
+                        )
+                        .with_label(i.span, format!("this is {}", i.describe()))
+                        .with_help(
+                            "list `effect` blocks, e.g. `candidates = [effects.voided_sleeper, my_effect]`, \
+                             or a module of them: `candidates = effects`",
+                        ),
+                    );
+                    None
+                }
+            };
+            match rec.and_then(|r| effect(cx, r)) {
+                Some(e) => out.push(e),
+                None => ok = false,
+            }
+        }
+        if ok && out.is_empty() {
+            cx.err(
+                Diagnostic::error("missing_field", "the loop has no candidate effects")
+                    .with_label(v.span, "no `effect` blocks here")
+                    .with_help("list effects, e.g. `candidates = effects` with `use stdlib.effects`"),
+            );
+            return None;
+        }
+        ok.then_some(out)
+    });
+    let resolution = f.num_or(
+        cx,
+        "resolution",
+        Dim::LENGTH,
+        Limit::Positive,
+        "0.01 mm",
+        1e-5,
+    );
+    let extra = f.num_or(
+        cx,
+        "extra_noise",
+        Dim::LENGTH,
+        Limit::NonNegative,
+        "0.005 mm",
+        0.0,
+    );
+    let cv = f.num_or(
+        cx,
+        "min_cv_reduction",
+        Dim::NONE,
+        Limit::Fraction,
+        "5 %",
+        0.05,
+    );
+    let bic = f.num_or(cx, "max_delta_bic", Dim::NONE, Limit::Any, "-10", -10.0);
+    let folds = f.count_or(cx, "folds", 2, 5);
+    let sig = f.num_or(cx, "significance", Dim::NONE, Limit::Fraction, "5 %", 0.05);
+    let rounds = f.count_or(cx, "max_rounds", 1, 10);
+    f.finish(cx);
+    let mut track = model?;
+    if let Some(src) = measured? {
+        track.stiffness = Some(src);
+    }
+    let is_benkelman = matches!(
+        track.stiffness.as_ref().map(|s| &s.kind),
+        Some(StiffnessKind::Benkelman { .. })
+    );
+    if !is_benkelman {
+        let span = rec.field("model").map_or(rec.span, |f| f.value.span);
+        cx.err(
+            Diagnostic::error(
+                "missing_field",
+                format!(
+                    "loop `{}` has no measured deflection lines",
+                    rec.name.as_deref().unwrap_or("?")
+                ),
+            )
+            .with_label(
+                span,
+                format!("track `{}` has no Benkelman stiffness source", track.name),
+            )
+            .with_help(
+                "give the measurement: `measured = benkelman(\"lines.csv\", wheel_load = 85 kN)`",
+            ),
+        );
+        return None;
+    }
+    let sig = sig?;
+    if sig <= 0.0 {
+        let span = rec.field("significance").map_or(rec.span, |f| f.value.span);
+        cx.err(
+            Diagnostic::error("out_of_range", "`significance` must be greater than zero")
+                .with_label(span, "this is 0")
+                .with_help("write e.g. `significance = 5 %`"),
+        );
+        return None;
+    }
+    Some(ClosedLoop {
+        name: rec.name.clone().unwrap_or_else(|| "loop".into()),
+        subject: LoopSubject::Deflection { track },
+        candidates: candidates?,
+        resolution: resolution?,
+        extra_noise: extra?,
+        min_cv_reduction: cv?,
+        max_delta_bic: bic?,
+        folds: usize::try_from(folds?).ok()?,
+        significance: sig,
+        max_rounds: usize::try_from(rounds?).ok()?,
+        span: decl_span(rec),
+    })
+}

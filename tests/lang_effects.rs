@@ -1,0 +1,79 @@
+//! The `effect` and `loop` blocks: the stdlib library agrees with dvti-loop's defaults, a
+//! user's extension changes only what it says, and the shipped loop scenario resolves.
+
+use dvti::ir::LoopSubject;
+use dvti::resolve::{check_files, check_source};
+use dvti_loop::effects::dynamic::DynamicCandidate;
+use dvti_loop::effects::VoidSettings;
+use dvti_loop::Candidate;
+
+/// stdlib/effects.dvti declares exactly dvti-loop's library, with its default settings, in
+/// its order (static candidates, then dynamic ones).
+#[test]
+fn stdlib_effects_are_the_loop_library() {
+    let checked = check_files(&["stdlib/effects.dvti"]);
+    assert!(!checked.has_errors(), "{:?}", checked.diagnostics);
+    let effects = &checked.modules[0].effects;
+    let mut want = Candidate::static_library();
+    want.extend(
+        DynamicCandidate::library()
+            .into_iter()
+            .map(Candidate::Dynamic),
+    );
+    let got: Vec<&Candidate> = effects.iter().map(|e| &e.candidate).collect();
+    assert_eq!(got, want.iter().collect::<Vec<_>>());
+    // Block names are the candidates' names.
+    for e in effects {
+        assert_eq!(e.name, e.candidate.name());
+    }
+}
+
+/// `extends` keeps the physics and the other settings.
+#[test]
+fn a_user_effect_extends_a_stdlib_one() {
+    let src = r#"
+use stdlib.effects
+effect wide_void extends effects.voided_sleeper {
+  max_gap = 6 mm
+}
+"#;
+    let checked = check_source("wide.dvti", src, None);
+    assert!(!checked.has_errors(), "{:?}", checked.diagnostics);
+    let e = &checked.modules[0].effects[0];
+    assert_eq!(e.name, "wide_void");
+    assert_eq!(
+        e.candidate,
+        Candidate::VoidedSleeper(VoidSettings {
+            max_gap: 6e-3,
+            ..VoidSettings::default()
+        })
+    );
+}
+
+/// The shipped loop file: four loops on the four Benkelman files, every stdlib candidate,
+/// the stated margin in SI.
+#[test]
+fn the_real_data_loops_resolve() {
+    let checked = check_files(&["scenarios/loop_real_data.dvti"]);
+    assert!(!checked.has_errors(), "{:?}", checked.diagnostics);
+    let loops = &checked.modules[0].loops;
+    let names: Vec<&str> = loops.iter().map(|l| l.name.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "section3_field_side",
+            "section3_inside",
+            "section4_field_side",
+            "section4_inside"
+        ]
+    );
+    for l in loops {
+        assert_eq!(l.candidates.len(), 9);
+        assert!((l.resolution - 1e-5).abs() < 1e-18);
+        assert!((l.min_cv_reduction - 0.05).abs() < 1e-15);
+        assert_eq!(l.max_delta_bic, -10.0);
+        assert_eq!(l.folds, 5);
+        let LoopSubject::Deflection { track } = &l.subject;
+        assert!(track.stiffness.is_some(), "{}", l.name);
+    }
+}
