@@ -5,7 +5,7 @@
 use dvti::data::excitation::{parse_excitation, LengthUnit};
 use dvti::data::strain::{parse_allocation, parse_strain_record};
 use dvti::data::wagon::parse_wagon;
-use dvti::data::{parse_benkelman, DataError};
+use dvti::data::{parse_benkelman, parse_wheel_load, DataError};
 use miette::{GraphicalReportHandler, GraphicalTheme};
 use proptest::prelude::*;
 use std::path::Path;
@@ -26,13 +26,15 @@ fn render_ok(e: &DataError) {
 
 /// Feeds bytes to every reader; errors must render.
 fn all_readers(bytes: &[u8]) {
-    let results: [Result<(), DataError>; 6] = [
+    let results: [Result<(), DataError>; 8] = [
         parse_benkelman("f.csv", bytes).map(|_| ()),
         parse_wagon("w.csv", bytes).map(|_| ()),
         parse_strain_record("s.csv", bytes).map(|_| ()),
         parse_allocation("a.csv", bytes).map(|_| ()),
         parse_excitation("e.txt", bytes, Some(LengthUnit::Mm)).map(|_| ()),
         parse_excitation("e.txt", bytes, None).map(|_| ()),
+        parse_wheel_load("q.csv", bytes, "ws1.right", true).map(|_| ()),
+        parse_wheel_load("q.csv", bytes, "ws1.right", false).map(|_| ()),
     ];
     for r in results {
         if let Err(e) = r {

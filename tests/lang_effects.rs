@@ -28,6 +28,34 @@ fn stdlib_effects_are_the_loop_library() {
     }
 }
 
+/// A scenario model makes a wheel-load loop; its static candidates are kept (and reported
+/// as not applicable at run time), its measured series names the wheel and column.
+#[test]
+fn the_wheel_flat_loop_resolves() {
+    let checked = check_files(&["scenarios/loop_wheel_flat.dvti"]);
+    assert!(!checked.has_errors(), "{:?}", checked.diagnostics);
+    let l = &checked.modules[0].loops[0];
+    let LoopSubject::WheelLoad {
+        scenario,
+        wheel,
+        filtered,
+        ..
+    } = &l.subject
+    else {
+        panic!("not a wheel-load loop");
+    };
+    assert_eq!(scenario.name, "flat_free");
+    assert!(scenario.wheel_defects.is_empty());
+    assert_eq!(wheel, "ws1.right");
+    assert!(!filtered);
+    assert_eq!(l.candidates.len(), 4);
+    // The truth declares its flat.
+    let t = check_files(&["scenarios/wheel_flat_truth.dvti"]);
+    let flat = &t.modules[0].scenarios[0].wheel_defects[0];
+    assert_eq!(flat.wheel, "ws1.right");
+    assert!((flat.depth - 0.6e-3).abs() < 1e-15 && (flat.start - 1.3).abs() < 1e-12);
+}
+
 /// `extends` keeps the physics and the other settings.
 #[test]
 fn a_user_effect_extends_a_stdlib_one() {
@@ -73,7 +101,9 @@ fn the_real_data_loops_resolve() {
         assert!((l.min_cv_reduction - 0.05).abs() < 1e-15);
         assert_eq!(l.max_delta_bic, -10.0);
         assert_eq!(l.folds, 5);
-        let LoopSubject::Deflection { track } = &l.subject;
+        let LoopSubject::Deflection { track } = &l.subject else {
+            panic!("{}: not a deflection-line loop", l.name);
+        };
         assert!(track.stiffness.is_some(), "{}", l.name);
     }
 }

@@ -20,9 +20,9 @@ pub fn run(file: &Path) -> ExitCode {
     let Some(module) = checked.modules.first() else {
         return ExitCode::FAILURE;
     };
-    if module.scenarios.is_empty() && module.studies.is_empty() {
+    if module.scenarios.is_empty() && module.studies.is_empty() && module.loops.is_empty() {
         eprintln!(
-            "dvti explain: {} declares no scenario or study",
+            "dvti explain: {} declares no scenario, study or loop",
             module.file
         );
         return ExitCode::FAILURE;
@@ -33,5 +33,50 @@ pub fn run(file: &Path) -> ExitCode {
     for st in &module.studies {
         print!("{}", plan_study(st).explain());
     }
+    for l in &module.loops {
+        print!("{}", explain_loop(l));
+    }
     ExitCode::SUCCESS
+}
+
+/// What a loop runs: the measurement, the base model and the candidates.
+fn explain_loop(l: &crate::ir::ClosedLoop) -> String {
+    use crate::ir::{LoopSubject, StiffnessKind};
+    let (measured, model) = match &l.subject {
+        LoopSubject::Deflection { track } => {
+            let file = match track.stiffness.as_ref().map(|s| &s.kind) {
+                Some(StiffnessKind::Benkelman { file, .. }) => file.written.clone(),
+                _ => "?".into(),
+            };
+            (
+                format!("Benkelman lines `{file}`"),
+                format!(
+                    "track `{}` (static FEM, least-squares calibration)",
+                    track.name
+                ),
+            )
+        }
+        LoopSubject::WheelLoad {
+            scenario,
+            file,
+            wheel,
+            ..
+        } => (
+            format!("wheel-load series `{}`, wheel {wheel}", file.written),
+            format!(
+                "scenario `{}` (co-simulation; its stages as `dvti explain` shows them)",
+                scenario.name
+            ),
+        ),
+    };
+    let names: Vec<&str> = l.candidates.iter().map(|e| e.name.as_str()).collect();
+    format!(
+        "loop {}\n  measured    {measured}\n  base model  {model}\n  candidates  {}\n  margin      held-out MS -{} %, ΔBIC <= {}, {} folds, α = {}\n",
+        l.name,
+        names.join(", "),
+        crate::report::format::trimmed(l.min_cv_reduction * 100.0, 2),
+        crate::report::format::trimmed(l.max_delta_bic, 2),
+        l.folds,
+        crate::report::format::trimmed(l.significance, 3),
+    )
 }

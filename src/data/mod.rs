@@ -19,7 +19,9 @@ pub mod source;
 pub mod strain;
 pub mod values;
 pub mod wagon;
+pub mod wheel_load;
 
 pub use benkelman::{parse_benkelman, read_benkelman, BenkelmanData, DeflectionRow};
 pub use error::{DataError, DataErrorKind};
 pub use source::{Encoding, SourceText};
+pub use wheel_load::{parse_wheel_load, read_wheel_load, WheelLoadData};

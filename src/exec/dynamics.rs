@@ -19,6 +19,8 @@
 //! stage gives bit-identical results whatever the scheduling; rayon runs whole simulations in
 //! parallel instead (the runner).
 
+pub mod defects;
+pub mod export;
 pub mod frame;
 pub mod modes;
 pub mod post;

@@ -114,6 +114,11 @@ fn run_stage(
             let r = dynamics::run_stage(plan, id, outputs, &mut ctx)?;
             sections = r.sections.clone();
             data = r.data.clone();
+            if let (Some(sim), Some(sc)) = (&r.simulation, scenario) {
+                if sc.reports.contains(&ir::Report::WheelLoadExport) && !sim.position.is_empty() {
+                    exports.push(dynamics::export::wheel_load_csv(&sc.name, sim));
+                }
+            }
             StageOutput::Dyn(Arc::new(r))
         }
     };

@@ -4,7 +4,7 @@
 //! An effect's settings are dvti-loop's own settings structs ([`dvti_loop::Candidate`]): the
 //! IR does not mirror them, it only adds the name and span of the declaration.
 
-use super::Track;
+use super::{DataFile, Scenario, Track};
 use crate::syntax::Span;
 use serde::Serialize;
 
@@ -27,7 +27,22 @@ pub enum LoopSubject {
     /// source is the measured file, its calibration settings are the base calibration's.
     Deflection {
         /// The base model.
-        track: Track,
+        track: Box<Track>,
+    },
+    /// A wheel-load time series against the scenario's co-simulation (Model 2 or 4): the
+    /// scenario as declared is the base model (without the candidate effect).
+    WheelLoad {
+        /// The base model.
+        scenario: Box<Scenario>,
+        /// The measured series (`wheel_load_series(file, wheel, filtered)`).
+        file: DataFile,
+        /// The measured wheel (contact name, e.g. `ws1.right`).
+        wheel: String,
+        /// The series is the 20 Hz filtered load (else the raw contact force).
+        filtered: bool,
+        /// The `wheel_load_series(…)` call.
+        #[serde(skip)]
+        span: crate::syntax::Span,
     },
 }
 
@@ -40,7 +55,7 @@ pub struct ClosedLoop {
     pub subject: LoopSubject,
     /// Candidates, in the order written.
     pub candidates: Vec<Effect>,
-    /// Measurement resolution (rounding step), m: noise sd = resolution/√12 (default 0.01 mm,
+    /// Measurement resolution (rounding step) of deflection lines, m: noise sd = resolution/√12 (default 0.01 mm,
     /// the Benkelman files' two decimals).
     pub resolution: f64,
     /// Further measurement noise sd, m, added in quadrature (default 0).

@@ -44,6 +44,10 @@ pub enum Report {
     GeometryPsd,
     /// Study: DLF per run (Tables 38–40 style).
     DlfTable,
+    /// The wheel-load time series of every wheel as CSV (`exports/<scenario>_wheel_load.csv`:
+    /// filtered, and unfiltered when the output rate is the integration rate). Only when
+    /// asked for: a long run gives a large file.
+    WheelLoadExport,
 }
 
 impl Report {
@@ -60,6 +64,7 @@ impl Report {
         ("vehicle_modes", Report::VehicleModes),
         ("geometry_psd", Report::GeometryPsd),
         ("dlf_table", Report::DlfTable),
+        ("wheel_load_export", Report::WheelLoadExport),
     ];
 
     /// The report's name in the language.
@@ -109,7 +114,24 @@ pub struct Scenario {
     pub reports: Vec<Report>,
     /// Closed-form analyses.
     pub analyses: Vec<Analysis>,
+    /// Wheel defects (`wheel_defects = [flat(…)]`), rolling with their wheels.
+    pub wheel_defects: Vec<WheelFlat>,
     /// The declaration.
+    #[serde(skip)]
+    pub span: Span,
+}
+
+/// A wheel flat on one wheel: the standard flat of depth d and length L = √(8·R·d) (R the
+/// wheel's rolling radius), a cosine dip of the wheel centre once per revolution.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct WheelFlat {
+    /// Wheel (contact) name, e.g. `ws1.right`.
+    pub wheel: String,
+    /// Depth d, m.
+    pub depth: f64,
+    /// Rolling distance from the run's start to the first contact of the flat, m (default 0).
+    pub start: f64,
+    /// The `flat(…)` call.
     #[serde(skip)]
     pub span: Span,
 }

@@ -13,6 +13,8 @@ pub(crate) enum Returns {
     Contact,
     Curve,
     Runs,
+    WheelDefect,
+    Measurement,
 }
 
 /// One parameter.
@@ -190,6 +192,28 @@ pub(crate) const BUILTINS: &[Builtin] = &[
         variadic: false,
         returns: Returns::Curve,
         summary: "a force-velocity table for a nonlinear damper",
+    },
+    Builtin {
+        name: "flat",
+        params: &[
+            req("wheel", "\"ws1.right\""),
+            req("depth", "0.6 mm"),
+            opt("start", "0.4 m"),
+        ],
+        variadic: false,
+        returns: Returns::WheelDefect,
+        summary: "a wheel flat of a given depth on one wheel (length √(8·R·d))",
+    },
+    Builtin {
+        name: "wheel_load_series",
+        params: &[
+            req("file", "\"wheel_load.csv\""),
+            req("wheel", "\"ws1.right\""),
+            opt("filtered", "true"),
+        ],
+        variadic: false,
+        returns: Returns::Measurement,
+        summary: "a measured wheel-load time series (CSV: t_s and one column per wheel in kN)",
     },
     Builtin {
         name: "grid",

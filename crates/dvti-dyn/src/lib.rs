@@ -25,7 +25,8 @@ pub mod vehicle_modes;
 pub use contact::{Hertz, WheelProfile};
 pub use cosim::{
     simulate, AccelerationHistory, BodyPoint, ContactLoss, CosimOutput, CosimParams, CosimStats,
-    DeflectionHistory, Profile, RailInput, RailPointRequest, RunKind, Warning, WheelHistory,
+    DeflectionHistory, Profile, RailInput, RailPointRequest, RunKind, Warning, WheelExcitation,
+    WheelHistory,
 };
 pub use error::{DynError, DynResult};
 pub use layout::{embed_region, TrackLayout};

@@ -13,6 +13,7 @@ use crate::report::{EvidenceRow, ParamEstimate, RowStatus};
 use crate::spectral::spectral_structure;
 use crate::structure::{StructureParams, StructureReport};
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 
 /// Settings of the dynamic loop.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -87,19 +88,37 @@ pub struct DynamicReport {
 pub struct DynamicStats {
     /// Runs of the wheel-load model.
     pub model_runs: usize,
+    /// Predictions answered from earlier runs with a bit-identical excitation (the no-flat
+    /// run shared by every position, the depths the held-out refits share with the full
+    /// fit).
+    pub reused_runs: usize,
 }
+
+/// Samples kept in the prediction cache at most (keys and series: 16 bytes each, 128 MB);
+/// beyond it runs are not stored.
+const MAX_CACHED_SAMPLES: usize = 8_000_000;
 
 struct Fitter<'a> {
     model: &'a dyn WheelLoadModel,
     measured: &'a WheelLoadSeries,
     setup: &'a DynamicSetup,
     runs: usize,
+    reused: usize,
+    /// Model output by the bits of its excitation: the model is a deterministic function
+    /// of the excitation, so equal bits give the equal series (an ordered map keeps the
+    /// work independent of hashing).
+    cache: BTreeMap<Vec<u64>, Vec<f64>>,
 }
 
 impl Fitter<'_> {
     fn predict(&mut self, flat: &WheelFlat) -> LoopResult<Vec<f64>> {
         let n = self.measured.values.len();
         let x = flat.excitation(self.setup.speed, self.measured.sample_rate, n);
+        let key: Vec<u64> = x.iter().map(|v| v.to_bits()).collect();
+        if let Some(y) = self.cache.get(&key) {
+            self.reused += 1;
+            return Ok(y.clone());
+        }
         self.runs += 1;
         let y = self.model.wheel_load(&x, self.measured.sample_rate)?;
         if y.len() != n {
@@ -107,6 +126,14 @@ impl Fitter<'_> {
                 "returned {} samples for {n}",
                 y.len()
             )));
+        }
+        if let Some(i) = y.iter().position(|v| !v.is_finite()) {
+            return Err(crate::error::LoopError::WheelLoadModel(format!(
+                "sample {i} of the prediction is not finite"
+            )));
+        }
+        if (self.cache.len() + 1) * n <= MAX_CACHED_SAMPLES {
+            self.cache.insert(key, y.clone());
         }
         Ok(y)
     }
@@ -184,6 +211,8 @@ pub fn run_dynamic_loop(
         measured,
         setup,
         runs: 0,
+        reused: 0,
+        cache: BTreeMap::new(),
     };
     let r_half = 0.5 * setup.wheel_diameter;
     let none = WheelFlat {
@@ -281,23 +310,34 @@ pub fn run_dynamic_loop(
         }
         // Refine the position by golden section (depth re-optimised inside).
         let step = 2.0 * l_nom / (s.position_grid.max(2) - 1) as f64;
+        // Golden section: one new position per iteration, the other interior point kept.
         let (mut a, mut b) = (best.0 - step, best.0 + step);
         let phi = 0.5 * (5f64.sqrt() - 1.0);
+        let mut at = |x: f64, best: &mut (f64, f64, f64)| -> LoopResult<f64> {
+            let pos = x.rem_euclid(circumference);
+            let (d, e) = fitter.depth(pos, s, None)?;
+            if e < best.2 {
+                *best = (pos, d, e);
+            }
+            Ok(e)
+        };
+        let mut c = b - phi * (b - a);
+        let mut d = a + phi * (b - a);
+        let mut ec = at(c, &mut best)?;
+        let mut ed = at(d, &mut best)?;
         for _ in 0..12 {
-            let c = b - phi * (b - a);
-            let d = a + phi * (b - a);
-            let (dc, ec) = fitter.depth(c.rem_euclid(circumference), s, None)?;
-            let (dd, ed) = fitter.depth(d.rem_euclid(circumference), s, None)?;
-            if ec < best.2 {
-                best = (c.rem_euclid(circumference), dc, ec);
-            }
-            if ed < best.2 {
-                best = (d.rem_euclid(circumference), dd, ed);
-            }
             if ec < ed {
                 b = d;
+                d = c;
+                ed = ec;
+                c = b - phi * (b - a);
+                ec = at(c, &mut best)?;
             } else {
                 a = c;
+                c = d;
+                ec = ed;
+                d = a + phi * (b - a);
+                ed = at(d, &mut best)?;
             }
         }
         let (start, depth, sse1) = best;
@@ -438,6 +478,7 @@ pub fn run_dynamic_loop(
         },
         DynamicStats {
             model_runs: fitter.runs,
+            reused_runs: fitter.reused,
         },
     ))
 }

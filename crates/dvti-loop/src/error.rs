@@ -63,6 +63,14 @@ pub enum LoopError {
     /// A wheel-load model (dynamic candidates) failed.
     #[error("wheel-load model: {0}")]
     WheelLoadModel(String),
+    /// The dynamics crate (co-simulation, vehicle modes) reported an error.
+    #[error("dynamics ({stage}): {source}")]
+    Dynamics {
+        /// Which stage called the dynamics crate.
+        stage: &'static str,
+        /// The dynamics error.
+        source: dvti_dyn::DynError,
+    },
 }
 
 /// Result alias of this crate.

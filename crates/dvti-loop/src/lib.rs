@@ -10,7 +10,8 @@
 //!   lines). Candidates: [`effects::Candidate::static_library`] (`stdlib/effects.dvti`).
 //! - [`run_dynamic_loop`]: a wheel-load time series against a
 //!   [`effects::dynamic::WheelLoadModel`] → [`dynamic_loop::DynamicReport`] (wheel flat
-//!   detected at V/(π·D), fitted, sized; other dynamic signatures detected).
+//!   detected at V/(π·D), fitted, sized; other dynamic signatures detected);
+//!   [`cosim_model::CosimWheelLoad`] puts dvti-dyn's co-simulation behind it.
 //! - Building blocks: [`residual`], [`structure`] and [`spectral`] (tests), [`model`] +
 //!   [`evaluate`] (static model with gaps, progressive law, shear coupling, EI factor and
 //!   instrument reference; adjoint sensitivities), [`fit`] (bounded Levenberg–Marquardt).
@@ -20,6 +21,7 @@
 #![warn(missing_docs)]
 
 pub mod banded;
+pub mod cosim_model;
 pub mod dense;
 pub mod dynamic_loop;
 pub mod effects;
@@ -37,6 +39,7 @@ pub mod spectral;
 pub mod stats;
 pub mod structure;
 
+pub use cosim_model::CosimWheelLoad;
 pub use dynamic_loop::{run_dynamic_loop, DynamicParams, DynamicReport};
 pub use effects::Candidate;
 pub use error::{LoopError, LoopResult};

@@ -3,6 +3,7 @@
 //! (dvti-loop), and the report sections: errors before and after, the evidence table, the
 //! chosen effects with intervals and locations, residual maps and the worst seats' lines.
 
+mod dynamic;
 pub mod dynamic_report;
 pub mod report;
 mod run;

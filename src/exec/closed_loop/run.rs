@@ -13,8 +13,21 @@ use dvti_loop::{Candidate, LoopError, LoopParams, LoopReport, LoopSetup, NoiseMo
 /// Runs `l` and returns its sections, data sets (`data/<loop>_loop.json`: the whole
 /// [`LoopReport`] and the work counters) and what it used.
 pub fn run_closed_loop(l: &ClosedLoop) -> Result<Outcome, ExecError> {
+    match &l.subject {
+        LoopSubject::Deflection { track } => deflection_loop(l, track),
+        LoopSubject::WheelLoad {
+            scenario,
+            file,
+            wheel,
+            filtered,
+            span,
+        } => super::dynamic::wheel_load_loop(l, scenario, file, wheel, *filtered, *span),
+    }
+}
+
+/// The loop on Benkelman deflection lines.
+fn deflection_loop(l: &ClosedLoop, track: &crate::ir::Track) -> Result<Outcome, ExecError> {
     let mut ctx = StageCtx::default();
-    let LoopSubject::Deflection { track } = &l.subject;
     let Some((measured, calibration, least_squares, note)) = stiffness::loop_base(track, &mut ctx)?
     else {
         return Err(ExecError::at(
@@ -99,19 +112,22 @@ pub fn run_closed_loop(l: &ClosedLoop) -> Result<Outcome, ExecError> {
     })
 }
 
+/// The declared block name of a candidate physics, when that physics is declared once.
+pub(super) fn declared_name(l: &ClosedLoop, physics: &str) -> Option<String> {
+    let mut it = l
+        .candidates
+        .iter()
+        .filter(|e| e.candidate.name() == physics);
+    match (it.next(), it.next()) {
+        (Some(e), None) if e.name != physics => Some(e.name.clone()),
+        _ => None,
+    }
+}
+
 /// The evidence table names candidates by physics; show the declared block names instead
 /// when each physics is declared once.
 fn rename_candidates(report: &mut LoopReport, l: &ClosedLoop) {
-    let lookup = |physics: &str| -> Option<String> {
-        let mut it = l
-            .candidates
-            .iter()
-            .filter(|e| e.candidate.name() == physics);
-        match (it.next(), it.next()) {
-            (Some(e), None) if e.name != physics => Some(e.name.clone()),
-            _ => None,
-        }
-    };
+    let lookup = |physics: &str| declared_name(l, physics);
     for round in &mut report.rounds {
         for row in &mut round.rows {
             if let Some(n) = lookup(&row.candidate) {

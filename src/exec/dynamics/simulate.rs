@@ -128,6 +128,10 @@ pub struct SimulationResult {
     /// serialised).
     #[serde(skip)]
     pub force: Vec<Vec<f64>>,
+    /// Unfiltered contact force of every wheel at the output rate (point samples), N, kept
+    /// only for the wheel-load export (not serialised).
+    #[serde(skip)]
+    pub raw_force: Vec<Vec<f64>>,
     /// Rail deflection histories at the interview points, output rate, m (not serialised).
     #[serde(skip)]
     pub deflection_series: Vec<Vec<f64>>,
@@ -242,14 +246,49 @@ fn sim_error(sc: &ir::Scenario, v: &ir::Vehicle, e: DynError) -> ExecError {
     }
 }
 
-/// Runs the stage.
-pub fn run(
+/// What a simulation of a scenario runs: the converted vehicle, the rails, the run frame and
+/// the base co-simulation parameters. Shared by the `Simulate` stage and the loop's
+/// wheel-load model (the same scenario without a candidate effect).
+pub struct CosimSetup<'a> {
+    /// The IR vehicle.
+    pub ir_vehicle: &'a ir::Vehicle,
+    /// The solver's vehicle and its roles.
+    pub converted: super::vehicle::Converted,
+    /// The modal track, when flexible.
+    pub built: Option<&'a Arc<BuiltTrack>>,
+    /// Where the run lies.
+    pub frame: RunFrame,
+    /// Rails with their track models and irregularities.
+    pub rails: Vec<RailInput>,
+    /// Model 3.
+    pub quasi: bool,
+    /// Integration step and decimation to the output rate.
+    pub dt: f64,
+    /// Decimation from the integration rate to the output rate.
+    pub decimation: usize,
+    /// The declared step, if any.
+    pub declared_dt: Option<f64>,
+    /// Parameters at `dt` (use [`CosimSetup::params`] for another step).
+    base: CosimParams,
+}
+
+impl CosimSetup<'_> {
+    /// The co-simulation parameters at step `dt`.
+    pub fn params(&self, dt: f64) -> CosimParams {
+        CosimParams {
+            dt,
+            ..self.base.clone()
+        }
+    }
+}
+
+/// Sets up the simulation of `sc` (stage `id` of `plan`) from its stages' outputs.
+pub fn cosim_setup<'a>(
     plan: &Plan,
     id: usize,
-    sc: &ir::Scenario,
-    outputs: &[StageOutput],
-    ctx: &mut StageCtx,
-) -> Result<DynOutput, ExecError> {
+    sc: &'a ir::Scenario,
+    outputs: &'a [StageOutput],
+) -> Result<CosimSetup<'a>, ExecError> {
     let v = sc.vehicle.as_ref().ok_or_else(|| {
         ExecError::at(
             sc.span,
@@ -307,8 +346,14 @@ pub fn run(
         .filter(|(_, b)| b.kind == BodyKind::Rigid)
         .map(|(body, _)| BodyPoint { body, dx: 0.0 })
         .collect();
+    let excitation = super::defects::wheel_excitations(
+        &sc.wheel_defects,
+        &c.vehicle,
+        c.two_rails,
+        frame.distance,
+    )?;
     let declared = sc.time_step;
-    let (mut dt, mut n_dec) = if quasi {
+    let (dt, n_dec) = if quasi {
         (qs_step / frame.speed, 1)
     } else {
         step_grid(
@@ -332,17 +377,56 @@ pub fn run(
         },
         rail_deflection_at: deflect_at.clone(),
         body_acceleration_at: rigid_bodies.clone(),
+        wheel_excitation: excitation.clone(),
         ..CosimParams::default()
     };
+    let base = params_for(dt);
+    Ok(CosimSetup {
+        ir_vehicle: v,
+        built,
+        frame,
+        rails,
+        quasi,
+        dt,
+        decimation: n_dec,
+        declared_dt: declared,
+        base,
+        converted: c,
+    })
+}
+
+/// Runs the stage.
+pub fn run(
+    plan: &Plan,
+    id: usize,
+    sc: &ir::Scenario,
+    outputs: &[StageOutput],
+    ctx: &mut StageCtx,
+) -> Result<DynOutput, ExecError> {
+    let setup = cosim_setup(plan, id, sc, outputs)?;
+    let CosimSetup {
+        ir_vehicle: v,
+        converted: ref c,
+        built,
+        ref frame,
+        ref rails,
+        quasi,
+        mut dt,
+        decimation: mut n_dec,
+        declared_dt: declared,
+        ..
+    } = setup;
+    let frame = *frame;
+    let params_for = |dt: f64| setup.params(dt);
     let mut replaced = None;
     let mut params = params_for(dt);
-    let first = simulate(&c.vehicle, &rails, &params);
+    let first = simulate(&c.vehicle, rails, &params);
     let (out, stats) = match first {
         Err(DynError::StepTooCoarse { max_step, .. }) if declared.is_none() && !quasi => {
             replaced = Some(dt);
             (dt, n_dec) = step_grid(0.9 * max_step, sc.simulation_frequency, false);
             params = params_for(dt);
-            simulate(&c.vehicle, &rails, &params).map_err(|e| sim_error(sc, v, e))?
+            simulate(&c.vehicle, rails, &params).map_err(|e| sim_error(sc, v, e))?
         }
         other => other.map_err(|e| sim_error(sc, v, e))?,
     };
@@ -396,6 +480,16 @@ pub fn run(
         )?;
     }
     let position = post::decimate(&out.position, n_dec);
+    // Point samples of the contact force at the output rate (what a measuring wheelset
+    // sampling at that rate records; no anti-alias filter).
+    let raw_force: Vec<Vec<f64>> = if sc.reports.contains(&ir::Report::WheelLoadExport) {
+        out.wheels
+            .iter()
+            .map(|w| post::decimate(&w.force, n_dec))
+            .collect()
+    } else {
+        Vec::new()
+    };
     let force: Vec<Vec<f64>> = index
         .iter()
         .map(|&k| post::decimate(&filtered_distinct[k], n_dec))
@@ -537,6 +631,7 @@ pub fn run(
         accelerations,
         position,
         force,
+        raw_force,
         deflection_series,
     };
     drop(out);

@@ -166,13 +166,63 @@ fn settings(cx: &mut Cx<'_>, f: &mut Fields<'_>, physics: &str) -> Option<Candid
                 harmonics: usize::try_from(harmonics?).ok()?,
                 depth_steps: usize::try_from(steps?).ok()?,
                 position_grid: usize::try_from(grid?).ok()?,
-                ..d
             }))
         }
         "sleeper_passing" => Candidate::Dynamic(DynamicCandidate::DiscreteSupport),
         "local_transient" => Candidate::Dynamic(DynamicCandidate::DippedJoint),
         _ => Candidate::Dynamic(DynamicCandidate::StiffnessTransition),
     })
+}
+
+/// `wheel_load_series(file, wheel = "ws1.right", filtered = true)`.
+fn wheel_load_series(
+    cx: &mut Cx<'_>,
+    v: &Value,
+) -> Option<(crate::ir::DataFile, String, bool, crate::syntax::Span)> {
+    let call = match &v.kind {
+        VKind::Call(c) if c.func == "wheel_load_series" => c,
+        VKind::Error => return None,
+        _ => {
+            cx.err(
+                Diagnostic::error(
+                    "wrong_type",
+                    format!("`measured` must be a wheel-load series, found {}", v.describe()),
+                )
+                .with_label(v.span, format!("this is {}", v.describe()))
+                .with_help("write `measured = wheel_load_series(\"wheel_load.csv\", wheel = \"ws1.right\")`"),
+            );
+            return None;
+        }
+    };
+    let rec = call.as_record();
+    let mut f = Fields::new(&rec);
+    let file = f
+        .req(cx, "file", "\"wheel_load.csv\"")
+        .and_then(|fv| super::data_file(cx, fv, call.dir.as_deref(), "file"));
+    let wheel = f
+        .req(cx, "wheel", "\"ws1.right\"")
+        .and_then(|w| super::string(cx, w, "wheel", "\"ws1.right\""))
+        .map(str::to_string);
+    let filtered = match f.opt("filtered") {
+        None => Some(true),
+        Some(b) => match &b.kind {
+            VKind::Bool(x) => Some(*x),
+            VKind::Error => None,
+            _ => {
+                cx.err(
+                    Diagnostic::error(
+                        "wrong_type",
+                        format!("`filtered` must be true or false, found {}", b.describe()),
+                    )
+                    .with_label(b.span, format!("this is {}", b.describe()))
+                    .with_help("write `filtered = false` for the raw contact force"),
+                );
+                None
+            }
+        },
+    };
+    f.finish(cx);
+    Some((file?, wheel?, filtered?, call.span))
 }
 
 /// A range `lo .. hi` of quantities of dimension `dim` with lo < hi, or the default.
@@ -230,13 +280,59 @@ pub(crate) fn closed_loop(
     library: Option<Vec<Value>>,
 ) -> Option<ClosedLoop> {
     let mut f = Fields::new(rec);
-    let model = f
-        .req(cx, "model", "sections.section4_inside")
-        .and_then(|v| record(cx, v, "track", "model"))
-        .and_then(|r| track(cx, r));
-    let measured = match f.opt("measured") {
-        None => Some(None),
-        Some(v) => super::stiffness_source(cx, v, "measured").map(Some),
+    let model_v = f.req(cx, "model", "sections.section4_inside");
+    let is_scenario =
+        matches!(model_v.map(|v| &v.kind), Some(VKind::Record(r)) if r.kind == "scenario");
+    let (track_model, scenario_model) =
+        match model_v {
+            None => (None, None),
+            Some(v) if is_scenario => (
+                None,
+                record(cx, v, "scenario", "model").and_then(|r| super::scenario(cx, r)),
+            ),
+            Some(v) => match &v.kind {
+                VKind::Record(r) if r.kind == "track" => (track(cx, r), None),
+                VKind::Error => (None, None),
+                _ => {
+                    cx.err(
+                    Diagnostic::error(
+                        "wrong_type",
+                        format!("`model` must be a track or a scenario, found {}", v.describe()),
+                    )
+                    .with_label(v.span, format!("this is {}", v.describe()))
+                    .with_help(
+                        "a track for Benkelman deflection lines, a scenario (Model 2 or 4) for a \
+                         wheel-load series",
+                    ),
+                );
+                    (None, None)
+                }
+            },
+        };
+    let measured_v = f.opt("measured");
+    let series = match measured_v {
+        Some(v) if is_scenario => wheel_load_series(cx, v).map(Some),
+        None if is_scenario => {
+            cx.err(
+                Diagnostic::error(
+                    "missing_field",
+                    format!(
+                        "loop `{}` has no measured wheel-load series",
+                        rec.name.as_deref().unwrap_or("?")
+                    ),
+                )
+                .with_label(rec.span, "a scenario model needs a measured series")
+                .with_help(
+                    "add `measured = wheel_load_series(\"wheel_load.csv\", wheel = \"ws1.right\")`",
+                ),
+            );
+            None
+        }
+        _ => Some(None),
+    };
+    let measured = match measured_v {
+        Some(v) if !is_scenario => super::stiffness_source(cx, v, "measured").map(Some),
+        _ => Some(None),
     };
     let candidates = f.req(cx, "candidates", "effects").and_then(|v| {
         let items = match (&v.kind, library) {
@@ -307,35 +403,79 @@ pub(crate) fn closed_loop(
     let folds = f.count_or(cx, "folds", 2, 5);
     let sig = f.num_or(cx, "significance", Dim::NONE, Limit::Fraction, "5 %", 0.05);
     let rounds = f.count_or(cx, "max_rounds", 1, 10);
+    if is_scenario {
+        for key in ["resolution", "extra_noise", "max_rounds"] {
+            if let Some(fl) = rec.field(key) {
+                cx.err(
+                    Diagnostic::error(
+                        "unknown_field",
+                        format!("`{key}` does not apply to a wheel-load loop"),
+                    )
+                    .with_label(fl.key_span, "applies to deflection lines only")
+                    .with_help("remove it: a wheel-load loop takes folds, min_cv_reduction, max_delta_bic and significance"),
+                );
+            }
+        }
+    }
     f.finish(cx);
-    let mut track = model?;
-    if let Some(src) = measured? {
-        track.stiffness = Some(src);
-    }
-    let is_benkelman = matches!(
-        track.stiffness.as_ref().map(|s| &s.kind),
-        Some(StiffnessKind::Benkelman { .. })
-    );
-    if !is_benkelman {
-        let span = rec.field("model").map_or(rec.span, |f| f.value.span);
-        cx.err(
-            Diagnostic::error(
-                "missing_field",
-                format!(
-                    "loop `{}` has no measured deflection lines",
-                    rec.name.as_deref().unwrap_or("?")
-                ),
-            )
-            .with_label(
-                span,
-                format!("track `{}` has no Benkelman stiffness source", track.name),
-            )
-            .with_help(
-                "give the measurement: `measured = benkelman(\"lines.csv\", wheel_load = 85 kN)`",
-            ),
+    let subject = if is_scenario {
+        let sc = scenario_model?;
+        let (file, wheel, filtered, span) = series??;
+        if !matches!(
+            sc.model,
+            crate::ir::Model::Rigid | crate::ir::Model::Flexible
+        ) {
+            let span = rec.field("model").map_or(rec.span, |f| f.value.span);
+            cx.err(
+                Diagnostic::error(
+                    "wrong_type",
+                    format!("scenario `{}` does not run a vehicle at speed", sc.name),
+                )
+                .with_label(span, "the loop needs a co-simulation")
+                .with_help("use a scenario with `model = rigid` or `model = flexible`"),
+            );
+            return None;
+        }
+        LoopSubject::WheelLoad {
+            scenario: Box::new(sc),
+            file,
+            wheel,
+            filtered,
+            span,
+        }
+    } else {
+        let mut track = track_model?;
+        if let Some(src) = measured? {
+            track.stiffness = Some(src);
+        }
+        let is_benkelman = matches!(
+            track.stiffness.as_ref().map(|s| &s.kind),
+            Some(StiffnessKind::Benkelman { .. })
         );
-        return None;
-    }
+        if !is_benkelman {
+            let span = rec.field("model").map_or(rec.span, |f| f.value.span);
+            cx.err(
+                Diagnostic::error(
+                    "missing_field",
+                    format!(
+                        "loop `{}` has no measured deflection lines",
+                        rec.name.as_deref().unwrap_or("?")
+                    ),
+                )
+                .with_label(
+                    span,
+                    format!("track `{}` has no Benkelman stiffness source", track.name),
+                )
+                .with_help(
+                    "give the measurement: `measured = benkelman(\"lines.csv\", wheel_load = 85 kN)`",
+                ),
+            );
+            return None;
+        }
+        LoopSubject::Deflection {
+            track: Box::new(track),
+        }
+    };
     let sig = sig?;
     if sig <= 0.0 {
         let span = rec.field("significance").map_or(rec.span, |f| f.value.span);
@@ -348,7 +488,7 @@ pub(crate) fn closed_loop(
     }
     Some(ClosedLoop {
         name: rec.name.clone().unwrap_or_else(|| "loop".into()),
-        subject: LoopSubject::Deflection { track },
+        subject,
         candidates: candidates?,
         resolution: resolution?,
         extra_noise: extra?,

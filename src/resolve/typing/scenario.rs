@@ -5,7 +5,7 @@ use super::{count, decl_span, geometry, list, num_list, record, stiffness_source
 use super::{track, vehicle, Cx, Fields, Limit};
 use crate::diag::Diagnostic;
 use crate::ir::{
-    GeometryLevel, Model, Report, Scenario, SpeedLevel, StiffnessLevel, Study, StudyRun,
+    GeometryLevel, Model, Report, Scenario, SpeedLevel, StiffnessLevel, Study, StudyRun, WheelFlat,
 };
 use crate::resolve::builtins::MODELS;
 use crate::resolve::value::{Record, VKind, Value};
@@ -90,6 +90,10 @@ pub(crate) fn scenario(cx: &mut Cx<'_>, rec: &Record) -> Option<Scenario> {
     let reps = match f.opt("reports") {
         None => Some(Vec::new()),
         Some(v) => reports(cx, v),
+    };
+    let defects = match f.opt("wheel_defects") {
+        None => Some(Vec::new()),
+        Some(v) => wheel_defects(cx, v),
     };
     let mut analyses = Vec::new();
     let mut analysis_blocks = 0usize;
@@ -190,8 +194,58 @@ pub(crate) fn scenario(cx: &mut Cx<'_>, rec: &Record) -> Option<Scenario> {
         run_length: run?,
         reports: reps?,
         analyses,
+        wheel_defects: defects?,
         span: decl_span(rec),
     })
+}
+
+/// `wheel_defects = [flat(wheel = "ws1.right", depth = 0.6 mm, start = 0.4 m), …]`.
+fn wheel_defects(cx: &mut Cx<'_>, v: &Value) -> Option<Vec<WheelFlat>> {
+    let items = list(cx, v, "wheel_defects")?;
+    let mut out = Vec::with_capacity(items.len());
+    let mut ok = true;
+    for i in &items {
+        let call = match &i.kind {
+            VKind::Call(c) if c.func == "flat" => c,
+            VKind::Error => {
+                ok = false;
+                continue;
+            }
+            _ => {
+                cx.err(
+                    Diagnostic::error(
+                        "wrong_type",
+                        format!("a wheel defect must be a `flat(…)`, found {}", i.describe()),
+                    )
+                    .with_label(i.span, format!("this is {}", i.describe()))
+                    .with_help(
+                        "write `wheel_defects = [flat(wheel = \"ws1.right\", depth = 0.6 mm)]`",
+                    ),
+                );
+                ok = false;
+                continue;
+            }
+        };
+        let rec = call.as_record();
+        let mut f = Fields::new(&rec);
+        let wheel = f
+            .req(cx, "wheel", "\"ws1.right\"")
+            .and_then(|w| super::string(cx, w, "wheel", "\"ws1.right\""))
+            .map(str::to_string);
+        let depth = f.req_num(cx, "depth", Dim::LENGTH, Limit::Positive, "0.6 mm");
+        let start = f.num_or(cx, "start", Dim::LENGTH, Limit::NonNegative, "0.4 m", 0.0);
+        f.finish(cx);
+        match (wheel, depth, start) {
+            (Some(wheel), Some(depth), Some(start)) => out.push(WheelFlat {
+                wheel,
+                depth,
+                start,
+                span: call.span,
+            }),
+            _ => ok = false,
+        }
+    }
+    ok.then_some(out)
 }
 
 /// The largest index a level may have (one digit of the `DVTI_XYZ` code).

@@ -1,7 +1,8 @@
 //! Vehicle–track co-simulation in time (the dissertation's Models 2, 3 and 4): the vehicle
 //! runs at constant speed over one track model per rail (rigid, modal or full FEM), with the
-//! vertical irregularity of each rail under its wheels and nonlinear Hertz contact that may
-//! lose contact.
+//! vertical irregularity of each rail under its wheels, optional per-wheel excitations
+//! ([`WheelExcitation`]: defects such as a flat that roll with one wheel, indexed by
+//! travelled distance) and nonlinear Hertz contact that may lose contact.
 //!
 //! **Integrator.** Newmark (average acceleration by default: unconditionally stable, no
 //! numerical damping, second order) for the vehicle and the track together; the secondary
@@ -23,11 +24,13 @@ use crate::moving_load::CriticalSpeed;
 use crate::track_dyn::{Newmark, RailState, TrackModel};
 use crate::vehicle::{DofKind, Vehicle, VehicleSystem};
 
+mod excitation;
 mod record;
 mod statics;
 mod stepper;
 mod types;
 
+use excitation::{add_excitation, excitations_by_active};
 use record::Recorder;
 use statics::{build_actives, check_finite_state, static_equilibrium};
 use stepper::VehicleStepper;
@@ -60,6 +63,7 @@ pub fn simulate(
     let contacts = vehicle.contacts();
     let actives = build_actives(vehicle, &sys, params)?;
     let na = actives.len();
+    let wheel_exc = excitations_by_active(vehicle, &actives, params)?;
     let rails_used: Vec<usize> = {
         let mut r: Vec<usize> = actives.iter().map(|a| a.rail).collect();
         r.sort_unstable();
@@ -169,20 +173,21 @@ pub fn simulate(
         critical.push(cs.map(|c| c.speed));
     }
 
-    let irr = |c: usize, x_run: f64| -> f64 {
-        rails[actives[c].rail]
+    // Rail irregularity under wheel c with the vehicle reference at run coordinate s, plus
+    // the wheel's own excitation after `travelled` m.
+    let irr = |c: usize, s: f64, travelled: f64| -> f64 {
+        let rail = rails[actives[c].rail]
             .irregularity
             .as_ref()
-            .and_then(|p| p.at(x_run))
-            .unwrap_or(0.0)
+            .and_then(|p| p.at(s + actives[c].x_offset))
+            .unwrap_or(0.0);
+        add_excitation(rail, &wheel_exc[c], &params.wheel_excitation, travelled)
     };
     let track_x = |c: usize, s: f64| s + actives[c].x_offset - rails[actives[c].rail].offset;
 
     // Initial static equilibrium.
     let xs0: Vec<f64> = (0..na).map(|c| track_x(c, params.start)).collect();
-    let r0: Vec<f64> = (0..na)
-        .map(|c| irr(c, params.start + actives[c].x_offset))
-        .collect();
+    let r0: Vec<f64> = (0..na).map(|c| irr(c, params.start, 0.0)).collect();
     let mut stats = CosimStats::default();
     let (mut q, mut p) = static_equilibrium(
         vehicle,
@@ -248,7 +253,8 @@ pub fn simulate(
             for k in 1..=n_pos {
                 let s = params.start + params.distance * k as f64 / n_pos as f64;
                 let xs: Vec<f64> = (0..na).map(|c| track_x(c, s)).collect();
-                let r: Vec<f64> = (0..na).map(|c| irr(c, s + actives[c].x_offset)).collect();
+                let travelled = params.distance * k as f64 / n_pos as f64;
+                let r: Vec<f64> = (0..na).map(|c| irr(c, s, travelled)).collect();
                 let (q1, p1) = static_equilibrium(
                     vehicle,
                     &sys,
@@ -322,7 +328,7 @@ pub fn simulate(
                     }
                 }
                 for (c, rc) in r.iter_mut().enumerate() {
-                    *rc = irr(c, s + actives[c].x_offset);
+                    *rc = irr(c, s, params.speed * t);
                 }
                 let iters = stepper
                     .step(

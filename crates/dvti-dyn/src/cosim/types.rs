@@ -71,6 +71,53 @@ impl Profile {
     }
 }
 
+/// An extra vertical irregularity under ONE wheel that rolls with it (a wheel defect such
+/// as a flat): indexed by the vehicle's travelled distance since `CosimParams::start`, not
+/// by track position. `values[i]` at travelled distance i·step, linear in between, 0 beyond
+/// the last sample (and before the first). Positive **downward** like [`Profile`] (a flat
+/// lowers the wheel centre), in m. It adds to the rail irregularity under that wheel only.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct WheelExcitation {
+    /// Contact name as in `Vehicle::contacts()` (e.g. "ws1.right").
+    pub wheel: String,
+    /// Travelled distance between samples (m), > 0.
+    pub step: f64,
+    /// Excitation (m, + down).
+    pub values: Vec<f64>,
+}
+
+impl WheelExcitation {
+    /// Checks the step and the values (the wheel name is checked by `simulate`).
+    pub fn validate(&self) -> DynResult<()> {
+        let err = |what: String| DynError::Input {
+            input: format!("wheel excitation of '{}'", self.wheel),
+            what,
+        };
+        if !positive(self.step) {
+            return Err(err(format!("step = {} m: need finite step > 0", self.step)));
+        }
+        if let Some(i) = self.values.iter().position(|v| !v.is_finite()) {
+            return Err(err(format!("sample {i} is not finite")));
+        }
+        Ok(())
+    }
+
+    /// Value after `travelled` m (linear interpolation; 0 outside the samples).
+    pub fn at(&self, travelled: f64) -> f64 {
+        let n = self.values.len();
+        let s = travelled / self.step;
+        if n == 0 || !(s >= 0.0 && s <= (n - 1) as f64) {
+            return 0.0;
+        }
+        if n == 1 {
+            return self.values[0];
+        }
+        let i = (s.floor() as usize).min(n - 2);
+        let f = s - i as f64;
+        self.values[i] * (1.0 - f) + self.values[i + 1] * f
+    }
+}
+
 /// One rail: its track model, where it lies in run coordinates, and its irregularity.
 #[derive(Debug, Clone)]
 pub struct RailInput {
@@ -161,6 +208,13 @@ pub struct CosimParams {
     /// Record the total mechanical energy (vehicle + contacts + tracks, gravity included).
     /// Default false.
     pub record_energy: bool,
+    /// Per-wheel excitations (wheel defects rolling with the wheel), added to the rail
+    /// irregularity under the named wheel in the initial equilibrium, the dynamic and the
+    /// quasi-static run. Several on one wheel add up. With `mirror_rails` a defect must be
+    /// put on the simulated (rail-0) wheel of its wheelset, and then stands for both wheels
+    /// of that wheelset (the mirror is symmetric); naming the mirrored twin is an error that
+    /// names the wheel to use. Default empty.
+    pub wheel_excitation: Vec<WheelExcitation>,
 }
 
 impl Default for CosimParams {
@@ -184,6 +238,7 @@ impl Default for CosimParams {
             filter_wheel_force: true,
             kind: RunKind::Dynamic,
             record_energy: false,
+            wheel_excitation: Vec::new(),
         }
     }
 }
@@ -243,6 +298,9 @@ impl CosimParams {
             if !positive(step) {
                 return Err(param("quasi-static step", format!("{step} m must be > 0")));
             }
+        }
+        for e in &self.wheel_excitation {
+            e.validate()?;
         }
         let steps = self.distance / self.speed / self.dt;
         if steps > 5.0e7 {

@@ -1,0 +1,223 @@
+//! Measured (or exported) wheel-load time series, the loop's dynamic measurement.
+//!
+//! A CSV with `#` comment lines allowed before and between rows, a header whose first column
+//! is the time `t_s` (s, uniformly sampled, strictly increasing) and then named columns of
+//! numbers; wheel loads are in kN in columns `<wheel>_kn` (the dvti export also writes
+//! `x_m` and `<wheel>_raw_kn`, unfiltered). A file with a single load column may call it
+//! `wheel_load_kn`. `wheel_load_series(file, wheel = "ws1.right", filtered = false)` picks
+//! `ws1.right_raw_kn`; with `filtered = true` (default) `ws1.right_kn`.
+
+use std::path::Path;
+
+use serde::Serialize;
+
+use super::error::{DataError, DataErrorKind, Problems};
+use super::source::{is_blank, is_comment, split_fields, Field, SourceText};
+use super::values::{closest, number, shorten};
+
+/// One wheel's load series from a file.
+#[derive(Debug, Clone, Serialize)]
+pub struct WheelLoadData {
+    /// The file's display name.
+    pub file: String,
+    /// The column read.
+    pub column: String,
+    /// Sample rate, Hz (1 / mean step).
+    pub sample_rate_hz: f64,
+    /// Wheel load per sample, N (compression positive).
+    pub load_n: Vec<f64>,
+}
+
+/// Reads `path` and takes the load of `wheel` (see the module doc for the column rule).
+pub fn read_wheel_load(
+    path: &Path,
+    wheel: &str,
+    filtered: bool,
+) -> Result<WheelLoadData, DataError> {
+    parse(SourceText::read(path)?, wheel, filtered)
+}
+
+/// Parses bytes; `name` is shown in diagnostics.
+pub fn parse_wheel_load(
+    name: &str,
+    bytes: &[u8],
+    wheel: &str,
+    filtered: bool,
+) -> Result<WheelLoadData, DataError> {
+    parse(SourceText::from_bytes(name, bytes), wheel, filtered)
+}
+
+fn parse(src: SourceText, wheel: &str, filtered: bool) -> Result<WheelLoadData, DataError> {
+    let mut problems = Problems::default();
+    let mut header: Option<(usize, String, usize)> = None; // (column, name, field count)
+    let mut t = Vec::new();
+    let mut load = Vec::new();
+    let mut lines = Vec::new();
+    for line in src.lines() {
+        if problems.full() {
+            break;
+        }
+        if is_comment(line.text) || is_blank(line.text) {
+            continue;
+        }
+        let fields = split_fields(&line, ',');
+        let Some((col, name, width)) = &header else {
+            header = Some(select_column(&src, &fields, wheel, filtered)?);
+            continue;
+        };
+        if fields.len() != *width {
+            let span = fields
+                .get(*width)
+                .map_or((line.start + line.text.len(), 0), Field::span);
+            problems.push(src.error(
+                DataErrorKind::FieldCount,
+                span,
+                format!(
+                    "row has {} values, the header has {width} columns",
+                    fields.len()
+                ),
+                "here",
+                Some("each row holds the time in s and one number per column".into()),
+            ));
+            continue;
+        }
+        let (Some(tf), Some(vf)) = (fields.first(), fields.get(*col)) else {
+            continue;
+        };
+        let (ti, vi) = match (number(&src, tf, "t_s"), number(&src, vf, name)) {
+            (Ok(a), Ok(b)) => (a, b),
+            (Err(e), _) | (_, Err(e)) => {
+                problems.push(e);
+                continue;
+            }
+        };
+        if let Some(&prev) = t.last() {
+            if ti <= prev {
+                problems.push(src.error(
+                    DataErrorKind::NotIncreasing,
+                    tf.span(),
+                    format!("time {ti} s does not increase (previous {prev} s)"),
+                    "not increasing",
+                    Some("t_s must increase strictly from row to row".into()),
+                ));
+                continue;
+            }
+        }
+        t.push(ti);
+        load.push(vi * 1e3);
+        lines.push(line.number);
+    }
+    let Some((_, column, _)) = header else {
+        return Err(DataError::without_location(
+            DataErrorKind::Empty,
+            src.name(),
+            "the wheel-load file has no header line",
+            Some("the first line must be `t_s,<wheel>_kn,…`".into()),
+        ));
+    };
+    if problems.any() {
+        return Err(problems.into_error(|| {
+            DataError::without_location(DataErrorKind::Empty, src.name(), "bad rows", None)
+        }));
+    }
+    if t.len() < 16 {
+        return Err(DataError::without_location(
+            DataErrorKind::Empty,
+            src.name(),
+            format!(
+                "the wheel-load series has {} samples; the loop needs at least 16",
+                t.len()
+            ),
+            Some("add one row per sample: the time in s, then the loads in kN".into()),
+        ));
+    }
+    // Uniform sampling: every step within 1 % of the median step.
+    let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    steps.sort_by(f64::total_cmp);
+    let nominal = steps[steps.len() / 2];
+    for (i, w) in t.windows(2).enumerate() {
+        let dt = w[1] - w[0];
+        if (dt - nominal).abs() > 0.01 * nominal {
+            let line = lines.get(i + 1).copied().unwrap_or(0);
+            return Err(src.error(
+                DataErrorKind::BadStep,
+                src.line_span(line),
+                format!(
+                    "time step {} s differs from the nominal step {} s by more than 1 %",
+                    crate::report::format::significant(dt, 6),
+                    crate::report::format::significant(nominal, 6)
+                ),
+                "off the sampling grid",
+                Some("the series must be sampled at a constant rate; resample it or split it at the gap".into()),
+            ));
+        }
+    }
+    let n = t.len();
+    let rate = (n - 1) as f64 / (t[n - 1] - t[0]);
+    Ok(WheelLoadData {
+        file: src.name().to_owned(),
+        column,
+        sample_rate_hz: rate,
+        load_n: load,
+    })
+}
+
+/// The header's time column and the wheel's load column: (index, name, field count).
+fn select_column(
+    src: &SourceText,
+    fields: &[Field<'_>],
+    wheel: &str,
+    filtered: bool,
+) -> Result<(usize, String, usize), DataError> {
+    match fields.first() {
+        Some(f) if f.text == "t_s" => {}
+        Some(f) => {
+            return Err(src.error(
+                DataErrorKind::MissingColumn,
+                f.span(),
+                format!(
+                    "the first column is `{}`, not the time column `t_s`",
+                    shorten(f.text)
+                ),
+                "expected `t_s`",
+                Some("the header is `t_s,<wheel>_kn,…` (time in s, loads in kN)".into()),
+            ))
+        }
+        None => {}
+    }
+    let want = if filtered {
+        format!("{wheel}_kn")
+    } else {
+        format!("{wheel}_raw_kn")
+    };
+    let names: Vec<&str> = fields.iter().map(|f| f.text).collect();
+    if let Some(i) = names.iter().position(|n| *n == want) {
+        return Ok((i, want, fields.len()));
+    }
+    let loads: Vec<&str> = names
+        .iter()
+        .copied()
+        .filter(|n| n.ends_with("_kn"))
+        .collect();
+    if loads == ["wheel_load_kn"] {
+        if let Some(i) = names.iter().position(|n| *n == "wheel_load_kn") {
+            return Ok((i, "wheel_load_kn".into(), fields.len()));
+        }
+    }
+    let end = fields.last().map_or(0, |f| f.end);
+    let help = match closest(&want, &loads) {
+        Some(c) => format!(
+            "did you mean the column `{c}`? The load columns are {}",
+            loads.join(", ")
+        ),
+        None if loads.is_empty() => "add a load column `<wheel>_kn` (kN)".into(),
+        None => format!("the load columns are {}", loads.join(", ")),
+    };
+    Err(src.error(
+        DataErrorKind::MissingColumn,
+        (end, 0),
+        format!("no column `{want}` for wheel \"{wheel}\""),
+        "header ends here",
+        Some(help),
+    ))
+}

@@ -1,0 +1,82 @@
+//! The loop on a wheel-load series, end to end from the shipped scenarios:
+//! `wheel_flat_truth.dvti` (a 0.6 mm flat, integrated at 0.025 ms) makes the "measurement",
+//! `loop_wheel_flat.dvti` runs the loop against the same vehicle and track without the flat
+//! (integrated at 0.1 ms) and must find, place and size it.
+
+use dvti::exec::bundle::build_bundle;
+use dvti::resolve::check_files;
+use std::path::Path;
+
+fn bundle_of(file: &str) -> dvti::report::Bundle {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(file);
+    let checked = check_files(&[path.as_path()]);
+    assert!(
+        !checked.has_errors(),
+        "{}",
+        dvti::diag::render_plain(&checked.diagnostics)
+    );
+    let text = std::fs::read_to_string(&path).unwrap();
+    build_bundle(&checked.modules[0], &text).unwrap_or_else(|e| panic!("{file}: {e}"))
+}
+
+/// The shipped measurement is exactly what the truth scenario exports (determinism, and
+/// the file's provenance).
+#[test]
+fn the_shipped_series_is_the_truth_scenarios_export() {
+    let b = bundle_of("wheel_flat_truth.dvti");
+    let (_, text) = b
+        .exports
+        .iter()
+        .find(|(n, _)| n == "flat_truth_wheel_load.csv")
+        .expect("the wheel-load export");
+    let shipped = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/data/flat_truth_wheel_load.csv"),
+    )
+    .unwrap();
+    assert!(
+        text == &shipped,
+        "regenerated export differs from the shipped file"
+    );
+}
+
+/// The flat nobody declared to the loop: the revolution-frequency test flags the base
+/// residual, the flat is added, its depth is within 5 % of the truth's 0.6 mm and its start
+/// within 10 mm of 1.3 m, and the error falls by more than 10×. (Tolerances: the model
+/// integrates 4× coarser than the truth, which leaves a residual of a few kN at the impacts.)
+#[test]
+fn the_loop_finds_and_sizes_the_undeclared_flat() {
+    let b = bundle_of("loop_wheel_flat.dvti");
+    let (_, data) = b
+        .data
+        .iter()
+        .find(|(n, _)| n == "wheel_flat_check_loop")
+        .expect("loop data set");
+    let r = &data["report"];
+    let flagged = r["structure_before"]["tests"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|t| t["name"] == "wheel_revolution" && t["structured"] == true);
+    assert!(flagged, "revolution test did not flag the base residual");
+    let flat = &r["flat"]["flat"];
+    let depth = flat["depth"].as_f64().unwrap();
+    let start = flat["start"].as_f64().unwrap();
+    assert!((depth - 0.6e-3).abs() < 0.05 * 0.6e-3, "depth {depth}");
+    assert!((start - 1.3).abs() < 0.01, "start {start}");
+    let (before, after) = (
+        r["rms_before"].as_f64().unwrap(),
+        r["rms_after"].as_f64().unwrap(),
+    );
+    assert!(after < before / 10.0, "RMS {before} -> {after}");
+    // Every candidate has its row in the evidence table.
+    assert_eq!(r["rows"].as_array().unwrap().len(), 4);
+    println!(
+        "flat depth {:.4} mm, start {:.4} m, RMS {:.3} -> {:.3} kN",
+        depth * 1e3,
+        start,
+        before / 1e3,
+        after / 1e3
+    );
+}
