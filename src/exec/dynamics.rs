@@ -26,6 +26,7 @@ pub mod modes;
 pub mod post;
 pub mod progress;
 pub mod report;
+pub mod setup;
 pub mod simulate;
 pub mod track;
 pub mod vehicle;

@@ -7,7 +7,7 @@
 use super::dynamic_report::{dynamic_loop_sections, DynamicSeries};
 use super::run::declared_name;
 use crate::data::read_wheel_load;
-use crate::exec::dynamics::simulate::cosim_setup;
+use crate::exec::dynamics::setup::cosim_setup;
 use crate::exec::dynamics::track::spacing_of;
 use crate::exec::runner::run_plan;
 use crate::exec::stiffness::file_id;
