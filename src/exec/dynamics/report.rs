@@ -131,9 +131,13 @@ fn findings(r: &SimulationResult) -> Vec<String> {
     if r.contact_losses.is_empty() {
         p.push("No wheel lost contact for longer than 1 ms.".to_string());
     } else {
-        let list: Vec<String> = r
+        // A wheel flat loses contact at every impact: list the first few, count the rest
+        // (every loss is in data/<scenario>_simulation.json).
+        const SHOWN: usize = 12;
+        let mut list: Vec<String> = r
             .contact_losses
             .iter()
+            .take(SHOWN)
             .map(|l| {
                 format!(
                     "`{}` from x = {:.2} to {:.2} m ({:.1} ms)",
@@ -144,6 +148,12 @@ fn findings(r: &SimulationResult) -> Vec<String> {
                 )
             })
             .collect();
+        if r.contact_losses.len() > SHOWN {
+            list.push(format!(
+                "and {} more (all in the simulation's data set)",
+                r.contact_losses.len() - SHOWN
+            ));
+        }
         p.push(format!(
             "Contact lost for longer than 1 ms: {}.",
             list.join("; ")
