@@ -9,11 +9,19 @@
 //! and kept for later calls. A series of n samples needs n − 1 intervals: distance =
 //! (n − 1)·V/fs, and the run records exactly n values (any other count is an error, never
 //! padded).
+//!
+//! Rail dips ([`RailDip`], the dipped-joint candidate) are added to the irregularity profile
+//! of the rail the measured wheel runs on, so every wheel on that rail passes them. With
+//! `mirror_rails` only rail 0 is simulated and the other rail copies it: the dip then stands
+//! for the same dip on both rails at the same position (a symmetric pair of joints). A rail
+//! without a profile gets a zero profile covering every wheel over the run (step V/fs); an
+//! existing profile keeps its grid if it is at least as fine as V/fs, otherwise it is
+//! resampled (linearly, as `Profile::at` reads it) at V/fs over its own range.
 
-use crate::effects::dynamic::{DynamicSetup, WheelLoadModel};
+use crate::effects::dynamic::{DynamicSetup, RailDip, WheelLoadModel};
 use crate::error::{LoopError, LoopResult};
 use dvti_dyn::{
-    simulate, vehicle_modes, CosimOutput, CosimParams, CosimStats, DynError, ModesParams,
+    simulate, vehicle_modes, CosimOutput, CosimParams, CosimStats, DynError, ModesParams, Profile,
     RailInput, TrackModel, Vehicle, WheelExcitation,
 };
 use std::sync::{Arc, Mutex};
@@ -155,6 +163,104 @@ impl CosimWheelLoad {
         excitation: &[f64],
         sample_rate: f64,
     ) -> LoopResult<(CosimOutput, CosimStats)> {
+        self.run_on(&self.rails, excitation, sample_rate)
+    }
+
+    /// The rail index of the measured wheel and its wheelset's x in the vehicle frame (m).
+    fn measured_wheel(&self) -> LoopResult<(usize, f64)> {
+        self.wheel_radius()?;
+        let contacts = self.vehicle.contacts();
+        let (body, c) = contacts
+            .iter()
+            .find(|(_, c)| c.name == self.wheel)
+            .ok_or_else(|| LoopError::WheelLoadModel(format!("no wheel '{}'", self.wheel)))?;
+        let x = self.vehicle.bodies.get(*body).map_or(0.0, |b| b.x);
+        Ok((c.rail, x))
+    }
+
+    /// The rails with `dip` added to the irregularity of the measured wheel's rail (see the
+    /// module notes), for a run of `n` samples at `sample_rate`.
+    pub fn rails_with_dip(
+        &self,
+        dip: &RailDip,
+        sample_rate: f64,
+        n: usize,
+    ) -> LoopResult<Vec<RailInput>> {
+        if !(dip.x0.is_finite() && dip.depth.is_finite() && dip.length.is_finite())
+            || dip.length <= 0.0
+        {
+            return Err(LoopError::WheelLoadModel(format!(
+                "rail dip x0 = {} m, depth = {} m, length = {} m: needs finite values and a length > 0",
+                dip.x0, dip.depth, dip.length
+            )));
+        }
+        let (rail, _) = self.measured_wheel()?;
+        let rail = if self.params.mirror_rails { 0 } else { rail };
+        let mut rails = self.rails.clone();
+        let Some(target) = rails.get_mut(rail) else {
+            return Err(LoopError::WheelLoadModel(format!(
+                "wheel '{}' runs on rail {rail} but {} rails are given",
+                self.wheel,
+                self.rails.len()
+            )));
+        };
+        let h = self.params.speed / sample_rate;
+        let profile = match &target.irregularity {
+            Some(p) if p.step <= h => Profile {
+                x0: p.x0,
+                step: p.step,
+                values: p
+                    .values
+                    .iter()
+                    .enumerate()
+                    .map(|(i, v)| v + dip.at(p.x0 + i as f64 * p.step))
+                    .collect(),
+            },
+            Some(p) => {
+                let (a, b) = p.range();
+                let m = ((b - a) / h).ceil() as usize + 1;
+                Profile {
+                    x0: a,
+                    step: h,
+                    values: (0..m)
+                        .map(|i| {
+                            let x = (a + i as f64 * h).min(b);
+                            p.at(x).unwrap_or(0.0) + dip.at(x)
+                        })
+                        .collect(),
+                }
+            }
+            None => {
+                let bodies: Vec<f64> = self.vehicle.bodies.iter().map(|b| b.x).collect();
+                let lo = bodies.iter().copied().fold(0.0f64, f64::min);
+                let hi = bodies.iter().copied().fold(0.0f64, f64::max);
+                let distance = n.saturating_sub(1) as f64 * h;
+                let a = self.params.start + lo - 1.0;
+                let b = self.params.start + distance + hi + 1.0;
+                let m = ((b - a) / h).ceil() as usize + 1;
+                if m > 50_000_000 {
+                    return Err(LoopError::WheelLoadModel(format!(
+                        "a zero rail profile over [{a:.1}, {b:.1}] m at {h} m would hold {m} samples"
+                    )));
+                }
+                Profile {
+                    x0: a,
+                    step: h,
+                    values: (0..m).map(|i| dip.at(a + i as f64 * h)).collect(),
+                }
+            }
+        };
+        target.irregularity = Some(profile);
+        Ok(rails)
+    }
+
+    /// [`CosimWheelLoad::run`] on the given rails instead of the model's own.
+    pub fn run_on(
+        &self,
+        rails: &[RailInput],
+        excitation: &[f64],
+        sample_rate: f64,
+    ) -> LoopResult<(CosimOutput, CosimStats)> {
         let n = excitation.len();
         if !(sample_rate.is_finite() && sample_rate > 0.0) || n < 2 {
             return Err(LoopError::WheelLoadModel(format!(
@@ -184,7 +290,7 @@ impl CosimWheelLoad {
         for _ in 0..4 {
             params.dt = 1.0 / (sample_rate * m as f64);
             params.record_every = m;
-            match simulate(&self.vehicle, &self.rails, &params) {
+            match simulate(&self.vehicle, rails, &params) {
                 Err(DynError::StepTooCoarse { max_step, .. }) => {
                     let need = (1.0 / (sample_rate * max_step)).ceil() as usize;
                     m = need.max(m + 1);
@@ -210,7 +316,30 @@ impl CosimWheelLoad {
 
 impl WheelLoadModel for CosimWheelLoad {
     fn wheel_load(&self, excitation: &[f64], sample_rate: f64) -> LoopResult<Vec<f64>> {
-        let (out, _) = self.run(excitation, sample_rate)?;
+        let out = self.run(excitation, sample_rate)?.0;
+        self.measured_series(out, excitation.len())
+    }
+
+    fn wheel_position(&self, time: f64) -> Option<f64> {
+        let (_, x) = self.measured_wheel().ok()?;
+        Some(self.params.start + x + self.params.speed * time)
+    }
+
+    fn wheel_load_with_rail_dip(
+        &self,
+        excitation: &[f64],
+        dip: &RailDip,
+        sample_rate: f64,
+    ) -> LoopResult<Option<Vec<f64>>> {
+        let rails = self.rails_with_dip(dip, sample_rate, excitation.len())?;
+        let out = self.run_on(&rails, excitation, sample_rate)?.0;
+        self.measured_series(out, excitation.len()).map(Some)
+    }
+}
+
+impl CosimWheelLoad {
+    /// The measured wheel's (raw or filtered) force of a run, exactly `n` samples.
+    fn measured_series(&self, out: CosimOutput, n: usize) -> LoopResult<Vec<f64>> {
         let w = out
             .wheels
             .into_iter()
@@ -228,12 +357,11 @@ impl WheelLoadModel for CosimWheelLoad {
         } else {
             w.force
         };
-        if series.len() != excitation.len() {
+        if series.len() != n {
             return Err(LoopError::WheelLoadModel(format!(
-                "the co-simulation recorded {} samples of wheel '{}' for {} requested",
+                "the co-simulation recorded {} samples of wheel '{}' for {n} requested",
                 series.len(),
                 self.wheel,
-                excitation.len()
             )));
         }
         Ok(series)

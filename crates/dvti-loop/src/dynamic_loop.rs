@@ -1,10 +1,15 @@
 //! The loop on a wheel-load time series: residual of the base model (no flat), structure
 //! tests at the physical frequencies, the wheel-flat candidate fitted (depth, position) and
 //! scored by held-out error over time blocks and BIC, and the error before and after.
-//! Discrete support, dipped joints and stiffness transitions are detected (their test is in
-//! the evidence table) but need a track model with those features to be fitted; their rows
-//! say so.
+//! A dipped joint (a local rail dip, [`crate::dynamic_dip`]) is fitted when the model can
+//! take a rail irregularity ([`WheelLoadModel::wheel_load_with_rail_dip`], e.g. the
+//! co-simulation), after every other candidate and on top of the model chosen so far
+//! (greedy: the dip must beat the margin against the base or the base with the flat);
+//! otherwise its row says that the model lacks the feature. Discrete support and stiffness
+//! transitions are detected (their test is in the evidence table) but need a track model
+//! with those features to be fitted; their rows say so.
 
+use crate::dynamic_dip::{fit_dip, DipEstimate, DipFitter, DipStop};
 use crate::effects::dynamic::{
     DynamicCandidate, DynamicSetup, WheelFlat, WheelFlatSettings, WheelLoadModel, WheelLoadSeries,
 };
@@ -67,6 +72,8 @@ pub struct DynamicReport {
     pub rows: Vec<EvidenceRow>,
     /// The flat, if the evidence justified it.
     pub flat: Option<FlatEstimate>,
+    /// The rail dip (dipped joint), if the evidence justified it on top of the flat (if any).
+    pub dip: Option<DipEstimate>,
     /// RMS error before (N).
     pub rms_before: f64,
     /// Max |error| before (N).
@@ -241,6 +248,8 @@ pub fn run_dynamic_loop(
     let mut flat_est = None;
     let mut after_pred = base_pred.clone();
     let flagged = |name: &str| before.tests.iter().any(|t| t.name == name && t.structured);
+    // Dipped-joint rows (index, settings), fitted after the others on top of their choice.
+    let mut dip_rows = Vec::new();
     for cand in candidates {
         let test = before
             .tests
@@ -261,6 +270,9 @@ pub fn run_dynamic_loop(
             meets_margin: false,
             verdict: String::new(),
         };
+        if let DynamicCandidate::DippedJoint(s) = cand {
+            dip_rows.push((rows.len(), s));
+        }
         let DynamicCandidate::WheelFlat(s) = cand else {
             row.verdict = format!(
                 "{}; fitting it needs a track model with this feature (dvti-dyn co-simulation), not part of the wheel-load model given",
@@ -442,6 +454,52 @@ pub fn run_dynamic_loop(
         }
         rows.push(row);
     }
+    let mut dip_est: Option<DipEstimate> = None;
+    let (mut dip_runs, mut dip_reused) = (0, 0);
+    for (ri, s) in dip_rows {
+        if dip_est.is_some() {
+            rows[ri].status = RowStatus::AlreadyInModel;
+            rows[ri].verdict = "a rail dip is already in the model (one per run)".into();
+            continue;
+        }
+        let excitation = match &flat_est {
+            Some(f) => f.flat.excitation(setup.speed, fs, n),
+            None => vec![0.0; n],
+        };
+        let current_flagged = if flat_est.is_some() {
+            let r: Vec<f64> = after_pred
+                .iter()
+                .zip(&measured.values)
+                .map(|(a, b)| a - b)
+                .collect();
+            spectral_structure(&r, fs, setup, harmonics, &params.structure)?
+                .tests
+                .iter()
+                .any(|t| t.name == "local_transient" && t.structured)
+        } else {
+            flagged("local_transient")
+        };
+        let mut df = DipFitter::new(base, &measured.values, fs, &excitation, &after_pred, s);
+        let mut row = rows[ri].clone();
+        let out = fit_dip(&mut df, params, setup.speed / fs, current_flagged, &mut row);
+        dip_runs += df.runs;
+        dip_reused += df.reused;
+        match out {
+            Ok(o) => {
+                if flat_est.is_some() {
+                    row.verdict = format!("{} (on top of the wheel flat)", row.verdict);
+                }
+                rows[ri] = row;
+                if let Some((e, y)) = o.estimate {
+                    after_pred = y;
+                    dip_est = Some(e);
+                }
+            }
+            // The model cannot take a rail dip: the row stays as written above.
+            Err(DipStop::Unsupported) => {}
+            Err(DipStop::Failed(e)) => return Err(e),
+        }
+    }
     let res_after: Vec<f64> = after_pred
         .iter()
         .zip(&measured.values)
@@ -449,7 +507,7 @@ pub fn run_dynamic_loop(
         .collect();
     let (rms_after, max_after) = crate::residual::rms_max(res_after.iter().copied());
     let after = spectral_structure(&res_after, fs, setup, harmonics, &params.structure)?;
-    let decision = match &flat_est {
+    let mut decision = match &flat_est {
         Some(f) => format!(
             "added wheel_flat: depth {:.3} mm (95 % [{:.3}, {:.3}] mm), length {:.1} mm",
             f.flat.depth * 1e3,
@@ -459,6 +517,21 @@ pub fn run_dynamic_loop(
         ),
         None => "no candidate justified".into(),
     };
+    if let Some(d) = &dip_est {
+        let text = format!(
+            "added dipped_joint: x0 {:.3} m, depth {:.3} mm (95 % [{:.3}, {:.3}] mm), length {:.3} m",
+            d.dip.x0,
+            d.dip.depth * 1e3,
+            d.depth_interval.0 * 1e3,
+            d.depth_interval.1 * 1e3,
+            d.dip.length
+        );
+        decision = if flat_est.is_some() {
+            format!("{decision}; {text} on top of it")
+        } else {
+            text
+        };
+    }
     Ok((
         DynamicReport {
             n_samples: n,
@@ -468,6 +541,7 @@ pub fn run_dynamic_loop(
             structure_before: before,
             rows,
             flat: flat_est,
+            dip: dip_est,
             rms_before,
             max_before,
             rms_after,
@@ -477,8 +551,8 @@ pub fn run_dynamic_loop(
             decision,
         },
         DynamicStats {
-            model_runs: fitter.runs,
-            reused_runs: fitter.reused,
+            model_runs: fitter.runs + dip_runs,
+            reused_runs: fitter.reused + dip_reused,
         },
     ))
 }

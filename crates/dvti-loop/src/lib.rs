@@ -10,7 +10,8 @@
 //!   lines). Candidates: [`effects::Candidate::static_library`] (`stdlib/effects.dvti`).
 //! - [`run_dynamic_loop`]: a wheel-load time series against a
 //!   [`effects::dynamic::WheelLoadModel`] → [`dynamic_loop::DynamicReport`] (wheel flat
-//!   detected at V/(π·D), fitted, sized; other dynamic signatures detected);
+//!   detected at V/(π·D), fitted, sized; a dipped joint / local rail dip fitted when the
+//!   model takes a rail irregularity, [`dynamic_dip`]; other dynamic signatures detected);
 //!   [`cosim_model::CosimWheelLoad`] puts dvti-dyn's co-simulation behind it.
 //! - Building blocks: [`residual`], [`structure`] and [`spectral`] (tests), [`model`] +
 //!   [`evaluate`] (static model with gaps, progressive law, shear coupling, EI factor and
@@ -23,6 +24,7 @@
 pub mod banded;
 pub mod cosim_model;
 pub mod dense;
+pub mod dynamic_dip;
 pub mod dynamic_loop;
 pub mod effects;
 pub mod error;

@@ -218,6 +218,19 @@ fn wheel_flat_is_found_and_sized() {
         .collect();
     assert_eq!(rest.len(), 3);
     assert!(rest.iter().all(|x| !x.meets_margin));
+    // This model cannot take a rail irregularity: the dipped joint stays "not applicable"
+    // with the reason, as before the candidate could be fitted.
+    let dip = rest.iter().find(|x| x.candidate == "dipped_joint").unwrap();
+    assert_eq!(dip.status, dvti_loop::report::RowStatus::NotApplicable);
+    assert!(
+        dip.verdict.ends_with(
+            "fitting it needs a track model with this feature (dvti-dyn co-simulation), \
+             not part of the wheel-load model given"
+        ),
+        "{}",
+        dip.verdict
+    );
+    assert!(r.dip.is_none());
 }
 
 /// Without a flat the loop adds nothing (and the revolution test stays quiet).

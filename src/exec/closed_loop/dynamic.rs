@@ -102,14 +102,27 @@ pub fn wheel_load_loop(
     let base = model
         .wheel_load(&vec![0.0; n], series.sample_rate)
         .map_err(err)?;
-    let fitted = match &report.flat {
-        Some(f) => model
-            .wheel_load(
-                &f.flat.excitation(dsetup.speed, series.sample_rate, n),
-                series.sample_rate,
-            )
+    // The final model: the flat (if chosen) under the wheel and the dip (if chosen) in the rail.
+    let excitation = match &report.flat {
+        Some(f) => f.flat.excitation(dsetup.speed, series.sample_rate, n),
+        None => vec![0.0; n],
+    };
+    let fitted = match (&report.dip, &report.flat) {
+        (Some(d), _) => model
+            .wheel_load_with_rail_dip(&excitation, &d.dip, series.sample_rate)
+            .map_err(err)?
+            .ok_or_else(|| {
+                ExecError::at(
+                    l.span,
+                    "loop",
+                    "the wheel-load model cannot take the chosen rail dip",
+                    "report this: the co-simulation model supports rail dips",
+                )
+            })?,
+        (None, Some(_)) => model
+            .wheel_load(&excitation, series.sample_rate)
             .map_err(err)?,
-        None => base.clone(),
+        (None, None) => base.clone(),
     };
     let wall = t0.elapsed();
     for row in &mut report.rows {

@@ -217,6 +217,44 @@ pub fn dynamic_loop_sections(
             ]);
         first = first.table(flat);
     }
+    if let Some(d) = &r.dip {
+        let depth_decimals =
+            interval_decimals(d.depth_interval.0 * 1e3, d.depth_interval.1 * 1e3, 3);
+        let row = |q: &str, v: f64, dec: u8, unit: &str| {
+            vec![
+                Cell::text(q),
+                Cell::num(v, dec),
+                Cell::Empty,
+                Cell::Empty,
+                Cell::text(unit),
+            ]
+        };
+        let dip = Table::new(
+            format!("{id}_dip"),
+            "Fitted rail dip (dipped joint or local irregularity)",
+        )
+        .column("quantity", None)
+        .column("value", None)
+        .column("95 % lower", None)
+        .column("95 % upper", None)
+        .column("unit", None)
+        .row(vec![
+            Cell::text("depth"),
+            Cell::num(d.dip.depth * 1e3, depth_decimals),
+            Cell::num(d.depth_interval.0 * 1e3, depth_decimals),
+            Cell::num(d.depth_interval.1 * 1e3, depth_decimals),
+            Cell::text("mm"),
+        ])
+        .row(row("length", d.dip.length, 3, "m"))
+        .row(row("start x0 (run coordinate)", d.dip.x0, 3, "m"))
+        .row(row(
+            "located at (largest local residual)",
+            d.located_at_time,
+            3,
+            "s",
+        ));
+        first = first.table(dip);
+    }
     let tests = Section::new("Closed loop (wheel load): structure tests and evidence")
         .table(structure_table(
             format!("{id}_structure_before"),

@@ -11,7 +11,7 @@ use crate::ir::{ClosedLoop, Effect, LoopSubject, StiffnessKind};
 use crate::resolve::builtins::PHYSICS;
 use crate::resolve::value::{Record, VKind, Value};
 use crate::units::Dim;
-use dvti_loop::effects::dynamic::{DynamicCandidate, WheelFlatSettings};
+use dvti_loop::effects::dynamic::{DippedJointSettings, DynamicCandidate, WheelFlatSettings};
 use dvti_loop::effects::{
     BendingSettings, InstrumentSettings, ProgressiveSettings, ShearSettings, VoidSettings,
 };
@@ -169,7 +169,45 @@ fn settings(cx: &mut Cx<'_>, f: &mut Fields<'_>, physics: &str) -> Option<Candid
             }))
         }
         "sleeper_passing" => Candidate::Dynamic(DynamicCandidate::DiscreteSupport),
-        "local_transient" => Candidate::Dynamic(DynamicCandidate::DippedJoint),
+        "local_transient" => {
+            let d = DippedJointSettings::default();
+            let depth = f.num_or(
+                cx,
+                "max_depth",
+                Dim::LENGTH,
+                Limit::Positive,
+                "2 mm",
+                d.max_depth,
+            );
+            let lengths = match f.opt("lengths") {
+                None => Some(d.lengths.clone()),
+                Some(v) => super::num_list(
+                    cx,
+                    v,
+                    Dim::LENGTH,
+                    Limit::Positive,
+                    "lengths",
+                    "[0.3 m, 0.6 m, 1.2 m]",
+                ),
+            };
+            let grid = f.count_or(cx, "position_grid", 2, d.position_grid as u64);
+            let steps = f.count_or(cx, "depth_steps", 1, d.depth_steps as u64);
+            let block = f.num_or(
+                cx,
+                "cv_block",
+                Dim::TIME,
+                Limit::Positive,
+                "10 ms",
+                d.cv_block,
+            );
+            Candidate::Dynamic(DynamicCandidate::DippedJoint(DippedJointSettings {
+                max_depth: depth?,
+                lengths: lengths?,
+                position_grid: usize::try_from(grid?).ok()?,
+                depth_steps: usize::try_from(steps?).ok()?,
+                cv_block: block?,
+            }))
+        }
         _ => Candidate::Dynamic(DynamicCandidate::StiffnessTransition),
     })
 }

@@ -21,6 +21,109 @@ pub trait WheelLoadModel {
     /// irregularity `excitation` under the wheel (m, one value per sample at `sample_rate`
     /// Hz; positive = the contact point lies lower, as in a dip or a flat).
     fn wheel_load(&self, excitation: &[f64], sample_rate: f64) -> LoopResult<Vec<f64>>;
+
+    /// Run coordinate (m) of the measured wheel's contact point `time` s after the first
+    /// sample, or None if the model has no track coordinates (then no rail dip can be
+    /// placed; the default).
+    fn wheel_position(&self, time: f64) -> Option<f64> {
+        let _ = time;
+        None
+    }
+
+    /// Wheel load (N) with the wheel `excitation` of [`WheelLoadModel::wheel_load`] (one
+    /// value per sample) AND a local dip of the rail ([`RailDip`], run coordinates) that
+    /// every wheel on that rail passes. `Ok(None)`: this model cannot take a rail
+    /// irregularity (the default), so the dipped-joint candidate is not applicable.
+    fn wheel_load_with_rail_dip(
+        &self,
+        excitation: &[f64],
+        dip: &RailDip,
+        sample_rate: f64,
+    ) -> LoopResult<Option<Vec<f64>>> {
+        let _ = (excitation, dip, sample_rate);
+        Ok(None)
+    }
+}
+
+/// A local dip of one rail (a dipped joint or a local irregularity), positive downward:
+/// z(x) = d/2·(1 − cos(2π(x − x0)/L)) for x0 ≤ x ≤ x0 + L, 0 elsewhere.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RailDip {
+    /// Start of the dip x0 (m, run coordinates).
+    pub x0: f64,
+    /// Depth d (m, + down).
+    pub depth: f64,
+    /// Length L (m), > 0.
+    pub length: f64,
+}
+
+impl RailDip {
+    /// Dip z(x) of the rail at run coordinate `x` (m).
+    pub fn at(&self, x: f64) -> f64 {
+        let u = x - self.x0;
+        if self.length > 0.0 && (0.0..=self.length).contains(&u) {
+            0.5 * self.depth * (1.0 - (2.0 * std::f64::consts::PI * u / self.length).cos())
+        } else {
+            0.0
+        }
+    }
+}
+
+/// Settings of the dipped-joint candidate (a [`RailDip`] fitted by position, length and
+/// depth).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DippedJointSettings {
+    /// Largest depth searched (m).
+    pub max_depth: f64,
+    /// Dip lengths of the grid search (m), each > 0; the best is refined between its
+    /// neighbours.
+    pub lengths: Vec<f64>,
+    /// Start positions per length screened around the position of the largest residual
+    /// (all from one run per length: its response shifted in time).
+    pub position_grid: usize,
+    /// Golden-section steps of the depth search.
+    pub depth_steps: usize,
+    /// Duration of the contiguous time blocks of the held-out error (s): blocks are dealt to
+    /// the folds in turn. A single local event lies inside one of a few long blocks, whose
+    /// held-out prediction would then come from data without it; blocks shorter than the
+    /// event (but longer than the noise correlation) let every held-out block be predicted
+    /// from its neighbours.
+    pub cv_block: f64,
+}
+
+impl Default for DippedJointSettings {
+    fn default() -> Self {
+        DippedJointSettings {
+            max_depth: 2e-3,
+            // 0.3 m to 2.4 m in steps of 2^(1/12) ≈ 6 %: the load responds at the dip's
+            // entry and exit, so a coarser length grid misplaces the exit transient.
+            lengths: (0..=36).map(|k| 0.3 * 2f64.powf(k as f64 / 12.0)).collect(),
+            position_grid: 401,
+            depth_steps: 16,
+            cv_block: 0.01,
+        }
+    }
+}
+
+impl DippedJointSettings {
+    /// Checks the settings.
+    pub fn validate(&self) -> LoopResult<()> {
+        check_positive("dipped_joint.max_depth", self.max_depth)?;
+        check_positive("dipped_joint.cv_block", self.cv_block)?;
+        if self.lengths.is_empty() {
+            return Err(param("dipped_joint.lengths", "needs >= 1 length"));
+        }
+        for &l in &self.lengths {
+            check_positive("dipped_joint.lengths", l)?;
+        }
+        if self.position_grid < 2 || self.depth_steps < 5 {
+            return Err(param(
+                "dipped_joint",
+                "needs >= 2 positions and >= 5 depth steps",
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// A wheel flat: depth, wheel radius and where on the rolling distance the flat begins.
@@ -93,8 +196,8 @@ pub enum DynamicCandidate {
     DiscreteSupport,
     /// A wheel flat.
     WheelFlat(WheelFlatSettings),
-    /// A dipped joint or local irregularity: one local transient.
-    DippedJoint,
+    /// A dipped joint or local irregularity of the rail: one local transient.
+    DippedJoint(DippedJointSettings),
     /// A stiffness transition: a change of the mean wheel load along the run.
     StiffnessTransition,
 }
@@ -105,7 +208,7 @@ impl DynamicCandidate {
         vec![
             DynamicCandidate::DiscreteSupport,
             DynamicCandidate::WheelFlat(WheelFlatSettings::default()),
-            DynamicCandidate::DippedJoint,
+            DynamicCandidate::DippedJoint(DippedJointSettings::default()),
             DynamicCandidate::StiffnessTransition,
         ]
     }
@@ -115,7 +218,7 @@ impl DynamicCandidate {
         match self {
             DynamicCandidate::DiscreteSupport => "discrete_support",
             DynamicCandidate::WheelFlat(_) => "wheel_flat",
-            DynamicCandidate::DippedJoint => "dipped_joint",
+            DynamicCandidate::DippedJoint(_) => "dipped_joint",
             DynamicCandidate::StiffnessTransition => "stiffness_transition",
         }
     }
@@ -125,13 +228,16 @@ impl DynamicCandidate {
         match self {
             DynamicCandidate::DiscreteSupport => "sleeper_passing",
             DynamicCandidate::WheelFlat(_) => "wheel_revolution",
-            DynamicCandidate::DippedJoint => "local_transient",
+            DynamicCandidate::DippedJoint(_) => "local_transient",
             DynamicCandidate::StiffnessTransition => "level_change",
         }
     }
 
     /// Checks the settings.
     pub fn validate(&self) -> LoopResult<()> {
+        if let DynamicCandidate::DippedJoint(s) = self {
+            s.validate()?;
+        }
         if let DynamicCandidate::WheelFlat(s) = self {
             check_positive("wheel_flat.max_depth", s.max_depth)?;
             if s.harmonics == 0 || s.depth_steps < 5 || s.position_grid == 0 {
