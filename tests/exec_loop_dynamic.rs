@@ -1,7 +1,7 @@
 //! The loop on a wheel-load series, end to end from the shipped scenarios:
 //! `wheel_flat_truth.dvti` (a 0.6 mm flat, integrated at 0.025 ms) makes the "measurement",
 //! `loop_wheel_flat.dvti` runs the loop against the same vehicle and track without the flat
-//! (integrated at 0.1 ms) and must find, place and size it.
+//! (integrated at 0.1 ms) and must find, place and size it, and add nothing else.
 
 use dvti::exec::bundle::build_bundle;
 use dvti::resolve::check_files;
@@ -72,6 +72,16 @@ fn the_loop_finds_and_sizes_the_undeclared_flat() {
     assert!(after < before / 10.0, "RMS {before} -> {after}");
     // Every candidate has its row in the evidence table.
     assert_eq!(r["rows"].as_array().unwrap().len(), 4);
+    // The model error left at each impact (the truth is integrated 4× finer) recurs every
+    // revolution: it is not one local event, so no rail dip is added for it.
+    assert!(r["dip"].is_null(), "a dip was added: {}", r["dip"]);
+    let dip_row = r["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|x| x["candidate"] == "dipped_joint")
+        .expect("dipped_joint row");
+    assert_eq!(dip_row["meets_margin"], false, "{dip_row}");
     println!(
         "flat depth {:.4} mm, start {:.4} m, RMS {:.3} -> {:.3} kN",
         depth * 1e3,

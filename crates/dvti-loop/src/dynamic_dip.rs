@@ -408,6 +408,26 @@ fn fit_inner(
         }
     }
     let t_star = (best_i.1 as f64 + 0.5 * w as f64) / fs;
+    // Dominance: the largest window against every window farther than two longest dips of
+    // travel (its own entry/exit and the same bogie's other wheelset stay inside).
+    let longest = s.lengths.iter().copied().fold(0.0f64, f64::max);
+    let excl = ((2.0 * longest / travel_per_sample).ceil() as usize).max(w);
+    let mut acc2: f64 = e2[..w].iter().sum();
+    let mut next = 0.0f64;
+    for i in w..=n {
+        let start = i - w;
+        if start.abs_diff(best_i.1) > excl {
+            next = next.max(acc2);
+        }
+        if i < n {
+            acc2 += e2[i] - e2[i - w];
+        }
+    }
+    let dominance = if next > 0.0 {
+        best_i.0 / next
+    } else {
+        f64::INFINITY
+    };
     let x_star = f.model.wheel_position(t_star).ok_or(DipStop::Unsupported)?;
     if !x_star.is_finite() {
         return Err(LoopError::WheelLoadModel(format!(
@@ -543,7 +563,9 @@ fn fit_inner(
         },
         fixed("length", "m", length, edge_l),
     ];
+    let dominant = dominance >= s.min_dominance;
     row.meets_margin = flagged
+        && dominant
         && !not_converged
         && reduction >= params.min_cv_reduction
         && dbic <= params.max_delta_bic
@@ -564,6 +586,13 @@ fn fit_inner(
         )
     } else if !flagged {
         " (no local transient flagged)".into()
+    } else if !dominant {
+        format!(
+            " (not one local event: the largest burst is only {dominance:.1}× the next one more \
+             than {:.1} m of travel away; {:.1}× required)",
+            excl as f64 * travel_per_sample,
+            s.min_dominance
+        )
     } else {
         String::new()
     };

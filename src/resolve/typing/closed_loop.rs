@@ -200,12 +200,21 @@ fn settings(cx: &mut Cx<'_>, f: &mut Fields<'_>, physics: &str) -> Option<Candid
                 "10 ms",
                 d.cv_block,
             );
+            let dominance = f.num_or(
+                cx,
+                "min_dominance",
+                Dim::NONE,
+                Limit::Positive,
+                "4",
+                d.min_dominance,
+            );
             Candidate::Dynamic(DynamicCandidate::DippedJoint(DippedJointSettings {
                 max_depth: depth?,
                 lengths: lengths?,
                 position_grid: usize::try_from(grid?).ok()?,
                 depth_steps: usize::try_from(steps?).ok()?,
                 cv_block: block?,
+                min_dominance: dominance?,
             }))
         }
         _ => Candidate::Dynamic(DynamicCandidate::StiffnessTransition),

@@ -89,6 +89,11 @@ pub struct DippedJointSettings {
     /// event (but longer than the noise correlation) let every held-out block be predicted
     /// from its neighbours.
     pub cv_block: f64,
+    /// A dip is one local event: the largest windowed mean square of the residual must
+    /// exceed every window farther than two longest dip lengths of travel from it by this
+    /// factor. Periodic bursts (a flat's impacts, left-over model error at each of them) are
+    /// then not taken for a dip.
+    pub min_dominance: f64,
 }
 
 impl Default for DippedJointSettings {
@@ -101,6 +106,7 @@ impl Default for DippedJointSettings {
             position_grid: 401,
             depth_steps: 16,
             cv_block: 0.01,
+            min_dominance: 4.0,
         }
     }
 }
@@ -110,6 +116,7 @@ impl DippedJointSettings {
     pub fn validate(&self) -> LoopResult<()> {
         check_positive("dipped_joint.max_depth", self.max_depth)?;
         check_positive("dipped_joint.cv_block", self.cv_block)?;
+        check_positive("dipped_joint.min_dominance", self.min_dominance)?;
         if self.lengths.is_empty() {
             return Err(param("dipped_joint.lengths", "needs >= 1 length"));
         }
