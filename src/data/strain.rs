@@ -18,7 +18,7 @@ use serde::Serialize;
 
 use super::error::{DataError, DataErrorKind, Problems};
 use super::source::{is_blank, is_comment, split_fields, Field, SourceText};
-use super::values::{closest, integer, number, shorten};
+use super::values::{closest, integer, number, shorten, uniform_sample_rate};
 
 /// A strain record: one time base, one strain series per channel.
 #[derive(Debug, Clone, Serialize)]
@@ -53,34 +53,7 @@ impl StrainRecord {
                 None,
             ));
         }
-        // The median step is the nominal one; a gap or jitter shows against it, not against a
-        // mean that the gap itself has shifted.
-        let mut steps: Vec<f64> = self.time_s.windows(2).map(|w| w[1] - w[0]).collect();
-        steps.sort_by(f64::total_cmp);
-        let nominal = steps[steps.len() / 2];
-        for (i, w) in self.time_s.windows(2).enumerate() {
-            let dt = w[1] - w[0];
-            if (dt - nominal).abs() > 0.01 * nominal {
-                let line = self.line.get(i + 1).copied().unwrap_or(0);
-                return Err(self.source.error(
-                    DataErrorKind::BadStep,
-                    self.source.line_span(line),
-                    format!(
-                        "time step {} s differs from the nominal step {} s by more than 1 %",
-                        crate::report::format::significant(dt, 6),
-                        crate::report::format::significant(nominal, 6)
-                    ),
-                    "off the sampling grid",
-                    Some(
-                        "the record must be sampled at a constant rate; resample it or split it \
-                         at the gap"
-                            .into(),
-                    ),
-                ));
-            }
-        }
-        let mean = (self.time_s[n - 1] - self.time_s[0]) / (n - 1) as f64;
-        Ok(1.0 / mean)
+        uniform_sample_rate(&self.source, &self.time_s, &self.line, "record")
     }
 
     /// The strain series of a channel by name, m/m.

@@ -126,3 +126,43 @@ pub fn closest<'a>(name: &str, known: &[&'a str]) -> Option<&'a str> {
         .max_by(|a, b| a.0.total_cmp(&b.0))
         .map(|(_, k)| k)
 }
+
+/// The sampling rate, Hz (1 / mean step), of a time column `t` (at least two samples,
+/// increasing) whose sample `i` is on file line `lines[i]`: every step must lie within 1 % of
+/// the median step (the column is printed with finite decimals), else an error at the first
+/// row off the grid. `what` names the file's kind in the help ("record", "series").
+pub fn uniform_sample_rate(
+    src: &SourceText,
+    t: &[f64],
+    lines: &[usize],
+    what: &str,
+) -> Result<f64, DataError> {
+    let n = t.len();
+    // The median step is the nominal one; a gap or jitter shows against it, not against a
+    // mean that the gap itself has shifted.
+    let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    steps.sort_by(f64::total_cmp);
+    let nominal = steps.get(steps.len() / 2).copied().unwrap_or(f64::NAN);
+    for (i, w) in t.windows(2).enumerate() {
+        let dt = w[1] - w[0];
+        if (dt - nominal).abs() > 0.01 * nominal {
+            let line = lines.get(i + 1).copied().unwrap_or(0);
+            return Err(src.error(
+                DataErrorKind::BadStep,
+                src.line_span(line),
+                format!(
+                    "time step {} s differs from the nominal step {} s by more than 1 %",
+                    crate::report::format::significant(dt, 6),
+                    crate::report::format::significant(nominal, 6)
+                ),
+                "off the sampling grid",
+                Some(format!(
+                    "the {what} must be sampled at a constant rate; resample it or split it at \
+                     the gap"
+                )),
+            ));
+        }
+    }
+    let mean = (t[n - 1] - t[0]) / (n - 1) as f64;
+    Ok(1.0 / mean)
+}

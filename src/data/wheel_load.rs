@@ -13,7 +13,7 @@ use serde::Serialize;
 
 use super::error::{DataError, DataErrorKind, Problems};
 use super::source::{is_blank, is_comment, split_fields, Field, SourceText};
-use super::values::{closest, number, shorten};
+use super::values::{closest, number, shorten, uniform_sample_rate};
 
 /// One wheel's load series from a file.
 #[derive(Debug, Clone, Serialize)]
@@ -131,29 +131,7 @@ fn parse(src: SourceText, wheel: &str, filtered: bool) -> Result<WheelLoadData, 
             Some("add one row per sample: the time in s, then the loads in kN".into()),
         ));
     }
-    // Uniform sampling: every step within 1 % of the median step.
-    let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
-    steps.sort_by(f64::total_cmp);
-    let nominal = steps[steps.len() / 2];
-    for (i, w) in t.windows(2).enumerate() {
-        let dt = w[1] - w[0];
-        if (dt - nominal).abs() > 0.01 * nominal {
-            let line = lines.get(i + 1).copied().unwrap_or(0);
-            return Err(src.error(
-                DataErrorKind::BadStep,
-                src.line_span(line),
-                format!(
-                    "time step {} s differs from the nominal step {} s by more than 1 %",
-                    crate::report::format::significant(dt, 6),
-                    crate::report::format::significant(nominal, 6)
-                ),
-                "off the sampling grid",
-                Some("the series must be sampled at a constant rate; resample it or split it at the gap".into()),
-            ));
-        }
-    }
-    let n = t.len();
-    let rate = (n - 1) as f64 / (t[n - 1] - t[0]);
+    let rate = uniform_sample_rate(&src, &t, &lines, "series")?;
     Ok(WheelLoadData {
         file: src.name().to_owned(),
         column,

@@ -9,57 +9,26 @@
 //! The data come from the same co-simulation with the flat given as a wheel excitation (a
 //! benchmark measures time; `tests/dynamic_cosim.rs` checks the result).
 
+#[path = "../tests/cosim_fixture/mod.rs"]
+mod cosim_fixture;
 #[path = "../../dvti-dyn/tests/common/mod.rs"]
 mod loco;
 
-use dvti_dyn::{
-    simulate, CosimParams, ModalTrack, ModalTrackParams, ModesParams, RailInput, TrackModel,
-    WheelExcitation,
-};
-use dvti_fem::{Mesh, Rail, SeatSupport, SpringDamper, Track};
+use cosim_fixture::{ballasted_modal_track, n_samples, run_params, DIST, FS, NOISE, SPEED, WHEEL};
+use dvti_dyn::{simulate, CosimParams, ModesParams, RailInput, TrackModel, WheelExcitation};
 use dvti_loop::dynamic_loop::{run_dynamic_loop, DynamicParams};
 use dvti_loop::effects::dynamic::{DynamicCandidate, WheelFlatSettings, WheelLoadSeries};
 use dvti_loop::CosimWheelLoad;
-use loco::{locomotive_bobo, LocoInterpretation, HALF_AXLE_BASE, HALF_BOGIE_BASE, WHEEL_RADIUS};
+use loco::{locomotive_bobo, LocoInterpretation, WHEEL_RADIUS};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::f64::consts::PI;
 use std::sync::Arc;
 use std::time::Instant;
 
-const SPEED: f64 = 20.0;
-const FS: f64 = 16000.0;
-const DIST: f64 = 20.0;
-const NOISE: f64 = 500.0;
-const WHEEL: &str = "ws1.right";
-
 fn main() {
-    let lead = HALF_BOGIE_BASE + HALF_AXLE_BASE;
-    let seat = SeatSupport {
-        pad: SpringDamper {
-            stiffness: 500e6,
-            damping: 5e4,
-        },
-        sleeper_mass: 150.0,
-        under_sleeper_pad: None,
-        ballast: SpringDamper {
-            stiffness: 100e6,
-            damping: 6e4,
-        },
-        ballast_mass: 0.0,
-        sub_ballast_mat: None,
-        subgrade: None,
-    };
-    let (from, length) = (-lead - 3.0, DIST + 2.0 * lead + 6.0);
-    let n_seats = (length / 0.6).ceil() as usize + 1;
-    let mut track = Track::uniform(Rail::r60e2(), seat, 0.6, n_seats, 0.0).expect("track");
-    for x in &mut track.seat_x {
-        *x += from;
-    }
     let t0 = Instant::now();
-    let modal = ModalTrack::build(&track, &Mesh::default(), &ModalTrackParams::default())
-        .expect("modal track")
-        .0;
+    let modal = ballasted_modal_track();
     let t_modal = t0.elapsed().as_secs_f64();
     let n_modes = modal.n_modes();
     let rails = vec![RailInput {
@@ -68,18 +37,10 @@ fn main() {
         irregularity: None,
     }];
     let vehicle = Arc::new(locomotive_bobo(LocoInterpretation::closest()));
-    let params = CosimParams {
-        speed: SPEED,
-        start: 0.0,
-        distance: DIST,
-        dt: 1.0 / FS,
-        mirror_rails: true,
-        filter_wheel_force: false,
-        ..Default::default()
-    };
+    let params = run_params(1.0 / FS);
 
     // Data: 0.6 mm flat after 1.3 m of travel, plus noise.
-    let n = (DIST / SPEED * FS).round() as usize + 1;
+    let n = n_samples();
     let (depth, first, step) = (0.6e-3, 1.3, 0.001);
     let (circ, len) = (2.0 * PI * WHEEL_RADIUS, (8.0 * WHEEL_RADIUS * depth).sqrt());
     let values = (0..=(DIST / step).ceil() as usize)

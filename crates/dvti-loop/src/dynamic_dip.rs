@@ -29,6 +29,7 @@ use crate::dynamic_loop::DynamicParams;
 use crate::effects::dynamic::{DippedJointSettings, RailDip, WheelLoadModel};
 use crate::error::LoopError;
 use crate::report::{EvidenceRow, ParamEstimate, RowStatus};
+use crate::stats::{profile_bound, profile_limit};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -64,7 +65,6 @@ type DipResult<T> = Result<T, DipStop>;
 /// Samples kept in the dip cache at most (as the flat's cache).
 const MAX_CACHED_SAMPLES: usize = 8_000_000;
 const PHI: f64 = 0.618_033_988_749_894_9;
-const CHI2_95_1: f64 = 3.841_458_820_694_124;
 
 /// Fitting state: the model, the data, the current model's wheel excitation and prediction.
 pub(crate) struct DipFitter<'a> {
@@ -482,28 +482,11 @@ fn fit_inner(
     // Depth on the full model, then its interval.
     let (depth, sse1) = f.depth(x0, length, None)?;
     let dip = RailDip { x0, depth, length };
-    let limit = sse1 * (1.0 + CHI2_95_1 / (nf - 2.0).max(1.0));
+    let limit = profile_limit(sse1, n);
     let mut bound = |toward: f64| -> DipResult<f64> {
-        let (mut inside, mut outside) = (depth, toward);
-        if f.sse(
-            &RailDip {
-                depth: toward,
-                ..dip
-            },
-            None,
-        )? <= limit
-        {
-            return Ok(toward);
-        }
-        for _ in 0..16 {
-            let mid = 0.5 * (inside + outside);
-            if f.sse(&RailDip { depth: mid, ..dip }, None)? <= limit {
-                inside = mid;
-            } else {
-                outside = mid;
-            }
-        }
-        Ok(inside)
+        profile_bound(depth, toward, limit, 16, |d| {
+            f.sse(&RailDip { depth: d, ..dip }, None)
+        })
     };
     let lower = bound(0.0)?;
     let upper = bound(s.max_depth)?;

@@ -16,6 +16,7 @@ use crate::effects::dynamic::{
 use crate::error::{param, LoopResult};
 use crate::report::{EvidenceRow, ParamEstimate, RowStatus};
 use crate::spectral::spectral_structure;
+use crate::stats::{profile_bound, profile_limit};
 use crate::structure::{StructureParams, StructureReport};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -359,28 +360,11 @@ pub fn run_dynamic_loop(
             start,
         };
         // Profile-likelihood interval: SSE(d) ≤ SSE_min·(1 + 3.84/(n − 2)).
-        let limit = sse1 * (1.0 + 3.841_458_820_694_124 / (n as f64 - 2.0).max(1.0));
+        let limit = profile_limit(sse1, n);
         let mut bound = |toward: f64| -> LoopResult<f64> {
-            let (mut inside, mut outside) = (depth, toward);
-            if fitter.sse(
-                &WheelFlat {
-                    depth: toward,
-                    ..flat
-                },
-                None,
-            )? <= limit
-            {
-                return Ok(toward);
-            }
-            for _ in 0..30 {
-                let mid = 0.5 * (inside + outside);
-                if fitter.sse(&WheelFlat { depth: mid, ..flat }, None)? <= limit {
-                    inside = mid;
-                } else {
-                    outside = mid;
-                }
-            }
-            Ok(inside)
+            profile_bound(depth, toward, limit, 30, |d| {
+                fitter.sse(&WheelFlat { depth: d, ..flat }, None)
+            })
         };
         let lower = bound(0.0)?;
         let upper = bound(s.max_depth)?;

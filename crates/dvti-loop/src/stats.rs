@@ -221,6 +221,40 @@ pub fn runs_moments(n_plus: usize, n_minus: usize) -> (f64, f64) {
     (e, v)
 }
 
+/// χ²₁ 95 % quantile.
+pub const CHI2_95_1: f64 = 3.841_458_820_694_124;
+
+/// Profile-likelihood limit of a one-parameter 95 % interval for a least-squares fit of `n`
+/// points with minimum sum of squares `sse_min`: SSE ≤ SSE_min·(1 + χ²₁,₉₅/(n − 2)).
+pub fn profile_limit(sse_min: f64, n: usize) -> f64 {
+    sse_min * (1.0 + CHI2_95_1 / (n as f64 - 2.0).max(1.0))
+}
+
+/// One end of a profile-likelihood interval: from the estimate `best` toward the bound
+/// `toward`, the last value whose sum of squares `sse(value)` stays within `limit`
+/// (`toward` itself if it does; else `steps` bisections).
+pub fn profile_bound<E>(
+    best: f64,
+    toward: f64,
+    limit: f64,
+    steps: usize,
+    mut sse: impl FnMut(f64) -> Result<f64, E>,
+) -> Result<f64, E> {
+    if sse(toward)? <= limit {
+        return Ok(toward);
+    }
+    let (mut inside, mut outside) = (best, toward);
+    for _ in 0..steps {
+        let mid = 0.5 * (inside + outside);
+        if sse(mid)? <= limit {
+            inside = mid;
+        } else {
+            outside = mid;
+        }
+    }
+    Ok(inside)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

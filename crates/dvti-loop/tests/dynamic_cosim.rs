@@ -16,85 +16,23 @@
 //! alone); the step convergence of the flat's peak is dvti-dyn's test
 //! (`wheel_excitation::flat_peak_converges_as_the_step_is_halved`).
 
+mod cosim_fixture;
 #[path = "../../dvti-dyn/tests/common/mod.rs"]
 mod loco;
 
-use dvti_dyn::{
-    simulate, CosimParams, ModalTrack, ModalTrackParams, ModesParams, RailInput, TrackModel,
-    WheelExcitation,
-};
-use dvti_fem::{Mesh, Rail, SeatSupport, SpringDamper, Track};
+use cosim_fixture::{n_samples, rails_with, run_params, DIST, FS, NOISE, SPEED, WHEEL};
+use dvti_dyn::{simulate, CosimParams, ModesParams, WheelExcitation};
 use dvti_loop::dynamic_loop::{run_dynamic_loop, DynamicParams, DynamicReport, DynamicStats};
 use dvti_loop::effects::dynamic::{
     DynamicCandidate, DynamicSetup, WheelFlatSettings, WheelLoadSeries,
 };
 use dvti_loop::CosimWheelLoad;
-use loco::{locomotive_bobo, LocoInterpretation, HALF_AXLE_BASE, HALF_BOGIE_BASE, WHEEL_RADIUS};
+use loco::{locomotive_bobo, LocoInterpretation, WHEEL_RADIUS};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::f64::consts::PI;
 use std::sync::Arc;
 use std::time::Instant;
-
-/// Speed (m/s), sample rate (Hz), run length (m), noise sd (N).
-const SPEED: f64 = 20.0;
-const FS: f64 = 16000.0;
-const DIST: f64 = 20.0;
-const NOISE: f64 = 500.0;
-/// Leading wheelset in the vehicle frame (m).
-const LEAD: f64 = HALF_BOGIE_BASE + HALF_AXLE_BASE;
-const WHEEL: &str = "ws1.right";
-
-/// Modal ballasted track (declared values: pad 500 MN/m + 50 kN·s/m, half sleeper 150 kg,
-/// ballast 100 MN/m + 60 kN·s/m, seats every 0.6 m, 5 % modal damping) under the whole run.
-fn rails() -> Vec<RailInput> {
-    let seat = SeatSupport {
-        pad: SpringDamper {
-            stiffness: 500e6,
-            damping: 5e4,
-        },
-        sleeper_mass: 150.0,
-        under_sleeper_pad: None,
-        ballast: SpringDamper {
-            stiffness: 100e6,
-            damping: 6e4,
-        },
-        ballast_mass: 0.0,
-        sub_ballast_mat: None,
-        subgrade: None,
-    };
-    let (from, length) = (-LEAD - 3.0, DIST + 2.0 * LEAD + 6.0);
-    let n = (length / 0.6).ceil() as usize + 1;
-    let mut t = Track::uniform(Rail::r60e2(), seat, 0.6, n, 0.0).unwrap();
-    for x in &mut t.seat_x {
-        *x += from;
-    }
-    let m = ModalTrack::build(&t, &Mesh::default(), &ModalTrackParams::default())
-        .unwrap()
-        .0;
-    vec![RailInput {
-        track: Arc::new(TrackModel::Modal(m)),
-        offset: 0.0,
-        irregularity: None,
-    }]
-}
-
-fn run_params(dt: f64) -> CosimParams {
-    CosimParams {
-        speed: SPEED,
-        start: 0.0,
-        distance: DIST,
-        dt,
-        mirror_rails: true,
-        filter_wheel_force: false,
-        ..Default::default()
-    }
-}
-
-/// Samples of the series: DIST m at FS.
-fn n_samples() -> usize {
-    (DIST / SPEED * FS).round() as usize + 1
-}
 
 /// The "measured" series: the co-simulation with a flat of `depth` (0 = none) first met
 /// after `first` m of travel, at dt = 1/FS, plus N(0, NOISE²).
@@ -125,7 +63,7 @@ fn measured(depth: f64, first: f64, seed: u64) -> WheelLoadSeries {
         }],
         ..run_params(1.0)
     };
-    let (out, _) = simulate(&v, &rails(), &params).unwrap();
+    let (out, _) = simulate(&v, &rails_with(None), &params).unwrap();
     let w = out.wheels.iter().find(|w| w.name == WHEEL).unwrap();
     assert_eq!(w.force.len(), n);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -147,7 +85,7 @@ fn measured(depth: f64, first: f64, seed: u64) -> WheelLoadSeries {
 /// The fitting model (no flat) and its setup.
 fn model() -> (CosimWheelLoad, DynamicSetup) {
     let v = Arc::new(locomotive_bobo(LocoInterpretation::closest()));
-    let m = CosimWheelLoad::new(v, rails(), run_params(1.0 / FS), WHEEL, false).unwrap();
+    let m = CosimWheelLoad::new(v, rails_with(None), run_params(1.0 / FS), WHEEL, false).unwrap();
     let setup = m.dynamic_setup(None, &ModesParams::default()).unwrap();
     (m, setup)
 }
@@ -265,7 +203,8 @@ fn cosim_wheel_load_contract() {
     use dvti_loop::effects::dynamic::WheelLoadModel;
     let v = Arc::new(locomotive_bobo(LocoInterpretation::closest()));
     let fs = 2000.0;
-    let model = CosimWheelLoad::new(v.clone(), rails(), run_params(1.0), WHEEL, false).unwrap();
+    let model =
+        CosimWheelLoad::new(v.clone(), rails_with(None), run_params(1.0), WHEEL, false).unwrap();
     let n = 801; // 0.4 s, 8 m
     let x: Vec<f64> = (0..n)
         .map(|i| if (100..110).contains(&i) { 1e-4 } else { 0.0 })
@@ -286,7 +225,7 @@ fn cosim_wheel_load_contract() {
         }],
         ..run_params(1.0)
     };
-    let (out, _) = simulate(&v, &rails(), &direct).unwrap();
+    let (out, _) = simulate(&v, &rails_with(None), &direct).unwrap();
     let w = out.wheels.iter().find(|w| w.name == WHEEL).unwrap();
     assert_eq!(w.force, y);
     // The raised step bound was the contact check's: m − 1 substeps are refused.
@@ -295,12 +234,12 @@ fn cosim_wheel_load_contract() {
         record_every: m - 1,
         ..direct
     };
-    assert!(simulate(&v, &rails(), &coarser).is_err());
+    assert!(simulate(&v, &rails_with(None), &coarser).is_err());
     let setup = model.dynamic_setup(None, &ModesParams::default()).unwrap();
     assert!((setup.wheel_diameter - 2.0 * WHEEL_RADIUS).abs() < 1e-12);
     assert!((setup.sleeper_spacing - 0.6).abs() < 1e-9);
     assert_eq!(setup.vehicle_modes_hz.len(), 6);
-    let err = CosimWheelLoad::new(v, rails(), run_params(1.0), "ws7.right", false)
+    let err = CosimWheelLoad::new(v, rails_with(None), run_params(1.0), "ws7.right", false)
         .unwrap_err()
         .to_string();
     println!("{err}");

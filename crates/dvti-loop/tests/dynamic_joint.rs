@@ -11,90 +11,29 @@
 //! rail passes the dip (the leading wheel after 0.28 s, the fourth after 0.93 s); with
 //! `mirror_rails` the dip lies on both rails.
 
+mod cosim_fixture;
 #[path = "../../dvti-dyn/tests/common/mod.rs"]
 mod loco;
 
-use dvti_dyn::{
-    simulate, CosimParams, ModalTrack, ModalTrackParams, ModesParams, Profile, RailInput,
-    TrackModel, WheelExcitation,
-};
-use dvti_fem::{Mesh, Rail, SeatSupport, SpringDamper, Track};
+use cosim_fixture::{n_samples, rails_with, run_params, DIST, FS, LEAD, NOISE, SPEED, WHEEL};
+use dvti_dyn::{simulate, CosimParams, ModesParams, Profile, WheelExcitation};
 use dvti_loop::dynamic_loop::{run_dynamic_loop, DynamicParams, DynamicReport};
 use dvti_loop::effects::dynamic::{
     DynamicCandidate, DynamicSetup, RailDip, WheelFlatSettings, WheelLoadModel, WheelLoadSeries,
 };
 use dvti_loop::report::RowStatus;
 use dvti_loop::CosimWheelLoad;
-use loco::{locomotive_bobo, LocoInterpretation, HALF_AXLE_BASE, HALF_BOGIE_BASE, WHEEL_RADIUS};
+use loco::{locomotive_bobo, LocoInterpretation, WHEEL_RADIUS};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::f64::consts::PI;
 use std::sync::Arc;
 use std::time::Instant;
 
-/// Speed (m/s), sample rate (Hz), run length (m), noise sd (N).
-const SPEED: f64 = 20.0;
-const FS: f64 = 16000.0;
-const DIST: f64 = 20.0;
-const NOISE: f64 = 500.0;
-/// Leading wheelset in the vehicle frame (m).
-const LEAD: f64 = HALF_BOGIE_BASE + HALF_AXLE_BASE;
-const WHEEL: &str = "ws1.right";
 /// The truth's dip: start (run coordinates), depth, length.
 const DIP_X0: f64 = 12.0;
 const DIP_DEPTH: f64 = 0.5e-3;
 const DIP_LENGTH: f64 = 1.0;
-
-/// Modal ballasted track (pad 500 MN/m + 50 kN·s/m, half sleeper 150 kg, ballast
-/// 100 MN/m + 60 kN·s/m, seats every 0.6 m, 5 % modal damping) under the whole run, with
-/// an optional rail irregularity.
-fn rails(irregularity: Option<Profile>) -> Vec<RailInput> {
-    let seat = SeatSupport {
-        pad: SpringDamper {
-            stiffness: 500e6,
-            damping: 5e4,
-        },
-        sleeper_mass: 150.0,
-        under_sleeper_pad: None,
-        ballast: SpringDamper {
-            stiffness: 100e6,
-            damping: 6e4,
-        },
-        ballast_mass: 0.0,
-        sub_ballast_mat: None,
-        subgrade: None,
-    };
-    let (from, length) = (-LEAD - 3.0, DIST + 2.0 * LEAD + 6.0);
-    let n = (length / 0.6).ceil() as usize + 1;
-    let mut t = Track::uniform(Rail::r60e2(), seat, 0.6, n, 0.0).unwrap();
-    for x in &mut t.seat_x {
-        *x += from;
-    }
-    let m = ModalTrack::build(&t, &Mesh::default(), &ModalTrackParams::default())
-        .unwrap()
-        .0;
-    vec![RailInput {
-        track: Arc::new(TrackModel::Modal(m)),
-        offset: 0.0,
-        irregularity,
-    }]
-}
-
-fn run_params(dt: f64) -> CosimParams {
-    CosimParams {
-        speed: SPEED,
-        start: 0.0,
-        distance: DIST,
-        dt,
-        mirror_rails: true,
-        filter_wheel_force: false,
-        ..Default::default()
-    }
-}
-
-fn n_samples() -> usize {
-    (DIST / SPEED * FS).round() as usize + 1
-}
 
 /// The "measured" series: the co-simulation with a rail dip of `dip_depth` (0 = none) and
 /// a wheel flat of `flat_depth` (0 = none, first met after 1.3 m), at dt = 1/FS, plus
@@ -142,7 +81,7 @@ fn measured(dip_depth: f64, flat_depth: f64, seed: u64) -> WheelLoadSeries {
         }],
         ..run_params(1.0)
     };
-    let (out, _) = simulate(&v, &rails(Some(profile)), &params).unwrap();
+    let (out, _) = simulate(&v, &rails_with(Some(profile)), &params).unwrap();
     let w = out.wheels.iter().find(|w| w.name == WHEEL).unwrap();
     assert_eq!(w.force.len(), n);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -164,7 +103,7 @@ fn measured(dip_depth: f64, flat_depth: f64, seed: u64) -> WheelLoadSeries {
 /// The fitting model (no dip, no flat) and its setup.
 fn model() -> (CosimWheelLoad, DynamicSetup) {
     let v = Arc::new(locomotive_bobo(LocoInterpretation::closest()));
-    let m = CosimWheelLoad::new(v, rails(None), run_params(1.0 / FS), WHEEL, false).unwrap();
+    let m = CosimWheelLoad::new(v, rails_with(None), run_params(1.0 / FS), WHEEL, false).unwrap();
     let setup = m.dynamic_setup(None, &ModesParams::default()).unwrap();
     (m, setup)
 }
