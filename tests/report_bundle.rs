@@ -129,6 +129,7 @@ fn two_writes_are_byte_identical_except_timing() {
     write_bundle(&bundle(1.75), &b).unwrap();
     let (fa, mut fb) = (files(&a), files(&b));
     let expected: Vec<&str> = vec![
+        ".dvti-bundle",
         "data/dlf.json",
         "data/settings.json",
         "exports/excitation.txt",
@@ -304,12 +305,12 @@ fn unwritable_or_foreign_outputs() {
     std::fs::create_dir(&foreign).unwrap();
     std::fs::write(foreign.join("chapter1.tex"), b"\\chapter{}").unwrap();
     let e = write_bundle(&bundle(0.1), &foreign).unwrap_err();
-    assert!(matches!(e, ReportError::BadOutput { .. }), "{e}");
+    assert!(matches!(e, ReportError::NotABundle { .. }), "{e}");
     assert_eq!(entries(&foreign), vec!["chapter1.tex"]);
     // A regular file at the output path is not replaced either.
     assert!(matches!(
         write_bundle(&bundle(0.1), &file),
-        Err(ReportError::BadOutput { .. })
+        Err(ReportError::NotABundle { .. })
     ));
     assert_eq!(entries(tmp.path()), vec!["a_file", "thesis"]);
 }
@@ -350,6 +351,7 @@ fn builder_helpers() {
     assert_eq!(
         names,
         vec![
+            ".dvti-bundle",
             "data/stats.json",
             "report.md",
             "report.html",
@@ -357,5 +359,5 @@ fn builder_helpers() {
             "timing.json"
         ]
     );
-    assert_eq!(files[0].1, "{\n  \"mean_mm\": 1.05,\n  \"n\": 75\n}\n");
+    assert_eq!(files[1].1, "{\n  \"mean_mm\": 1.05,\n  \"n\": 75\n}\n");
 }

@@ -39,16 +39,44 @@ fn format_file(path: &Path, check: bool) -> Result<Outcome, String> {
         return Ok(Outcome::Unchanged);
     }
     if !check {
-        // Write next to the file and rename, so an interrupted run never leaves half a file.
-        let tmp = path.with_extension("dvti.fmt-tmp");
-        std::fs::write(&tmp, &formatted)
-            .and_then(|_| std::fs::rename(&tmp, path))
-            .map_err(|e| {
-                let _ = std::fs::remove_file(&tmp);
-                format!("{}: cannot write: {e}", path.display())
-            })?;
+        replace_file(path, &formatted)
+            .map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
     }
     Ok(Outcome::Changed)
+}
+
+/// Replaces the file's contents through a new sibling file (`create_new`, so nothing that
+/// exists is ever overwritten but the file itself) renamed over it, so an interrupted run
+/// never leaves half a file. The permissions are kept; a symbolic link is followed, so the
+/// link stays a link.
+fn replace_file(path: &Path, text: &str) -> std::io::Result<()> {
+    use std::io::Write;
+    let target = std::fs::canonicalize(path)?;
+    let perms = std::fs::metadata(&target)?.permissions();
+    let dir = target.parent().unwrap_or(Path::new("."));
+    let name = target.file_name().unwrap_or_default().to_string_lossy();
+    let mut n = 0u32;
+    let (tmp, mut f) = loop {
+        let tmp = dir.join(format!(".{name}.dvti-fmt-{}-{n}", std::process::id()));
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)
+        {
+            Ok(f) => break (tmp, f),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && n < 1000 => n += 1,
+            Err(e) => return Err(e),
+        }
+    };
+    let done = f
+        .write_all(text.as_bytes())
+        .and_then(|_| f.sync_all())
+        .and_then(|_| std::fs::set_permissions(&tmp, perms))
+        .and_then(|_| std::fs::rename(&tmp, &target));
+    if done.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    done
 }
 
 /// Runs `dvti fmt`. With `check`, reports files that are not formatted and exits non-zero

@@ -9,6 +9,7 @@ mod check;
 mod explain;
 mod fmt;
 mod run;
+mod signals;
 
 pub use run::render_exec_error;
 

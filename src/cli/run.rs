@@ -4,7 +4,7 @@
 use crate::diag::render_terminal;
 use crate::exec::bundle::build_bundle;
 use crate::exec::ExecError;
-use crate::report::write_bundle;
+use crate::report::{check_output, write_bundle_with, ReportError, WriteOptions};
 use crate::resolve::check_files;
 use miette::{GraphicalReportHandler, GraphicalTheme};
 use std::io::IsTerminal;
@@ -39,6 +39,17 @@ pub fn render_exec_error(e: ExecError, sources: &crate::diag::SourceMap, color: 
     }
 }
 
+/// Renders a refusal or failure to write the bundle as a diagnostic (message and help).
+pub fn render_report_error(e: &ReportError, color: bool) -> String {
+    let code = match e {
+        ReportError::NotABundle { .. } | ReportError::BadOutput { .. } => "output_refused",
+        ReportError::Interrupted => "interrupted",
+        _ => "bundle_write",
+    };
+    let d = crate::diag::Diagnostic::error(code, e.to_string()).with_help_opt(e.help());
+    render_terminal(&[d], color)
+}
+
 /// The default bundle folder: `out/<file stem>`.
 pub fn default_out(file: &Path) -> PathBuf {
     let stem = file
@@ -64,6 +75,7 @@ pub fn run(file: &Path, out: Option<&Path>, mode: Mode) -> ExitCode {
         Mode::Run => "dvti run",
         Mode::Loop => "dvti loop",
     };
+    let interrupts = super::signals::Interrupts::install();
     let checked = check_files(&[file]);
     let color = color();
     if !checked.diagnostics.is_empty() {
@@ -93,6 +105,13 @@ pub fn run(file: &Path, out: Option<&Path>, mode: Mode) -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
+    let out = out.map_or_else(|| default_out(file), Path::to_path_buf);
+    // Refuse an output that cannot be replaced before the work, not after it.
+    if let Err(e) = check_output(&out) {
+        eprint!("{}", render_report_error(&e, color));
+        eprintln!("{cmd}: nothing was run");
+        return ExitCode::FAILURE;
+    }
     let bundle = match build_bundle(module, &text) {
         Ok(b) => b,
         Err(e) => {
@@ -101,15 +120,31 @@ pub fn run(file: &Path, out: Option<&Path>, mode: Mode) -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
-    let out = out.map_or_else(|| default_out(file), Path::to_path_buf);
-    match write_bundle(&bundle, &out) {
-        Ok(path) => {
-            println!("{cmd}: bundle written to {}", path.display());
+    interrupts.defer();
+    let stop = || interrupts.requested().is_some();
+    let opts = WriteOptions {
+        stop_requested: &stop,
+    };
+    match write_bundle_with(&bundle, &out, &opts) {
+        Ok(w) => {
+            for n in &w.notes {
+                eprintln!("{cmd}: note: {n}");
+            }
+            println!("{cmd}: bundle written to {}", w.path.display());
             ExitCode::SUCCESS
         }
         Err(e) => {
-            eprintln!("{cmd}: cannot write the bundle: {e}");
-            ExitCode::FAILURE
+            eprint!("{}", render_report_error(&e, color));
+            match (&e, interrupts.requested()) {
+                (ReportError::Interrupted, Some(sig)) => {
+                    eprintln!("{cmd}: stopped by signal {sig}");
+                    ExitCode::from(u8::try_from(128 + sig).unwrap_or(1))
+                }
+                _ => {
+                    eprintln!("{cmd}: cannot write the bundle");
+                    ExitCode::FAILURE
+                }
+            }
         }
     }
 }

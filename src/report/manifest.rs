@@ -41,6 +41,18 @@ pub struct InputFile {
     pub bytes: u64,
 }
 
+/// One file of the bundle itself, as written: the list is how dvti later proves that a folder
+/// is a bundle it wrote and that nobody changed (see `report::out_dir`).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct OutputFile {
+    /// Path inside the bundle, `/`-separated.
+    pub path: String,
+    /// SHA-256 of the file's bytes.
+    pub sha256: String,
+    /// Size in bytes.
+    pub bytes: u64,
+}
+
 /// `manifest.json`.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Manifest {
@@ -57,6 +69,10 @@ pub struct Manifest {
     pub seeds: BTreeMap<String, u64>,
     /// Solver settings by stage or name (any JSON; keys are sorted on writing).
     pub solver_settings: BTreeMap<String, serde_json::Value>,
+    /// Every file of the bundle in writing order, except `manifest.json` and `timing.json`.
+    /// Filled in when the bundle is rendered.
+    #[serde(default)]
+    pub outputs: Vec<OutputFile>,
 }
 
 impl Manifest {

@@ -21,15 +21,17 @@
 pub mod format;
 pub mod manifest;
 pub mod model;
+pub mod out_dir;
 pub mod plot;
 pub mod render;
+mod swap;
 pub mod write;
 
 use std::path::PathBuf;
 
-pub use manifest::{sha256_hex, InputFile, Manifest, ScenarioRecord};
+pub use manifest::{sha256_hex, InputFile, Manifest, OutputFile, ScenarioRecord};
 pub use model::{Bundle, Cell, Column, Figure, Section, StageTiming, Table, Timing};
-pub use write::write_bundle;
+pub use write::{check_output, write_bundle, write_bundle_with, WriteOptions, Written};
 
 /// Why a bundle could not be written. Nothing is left behind in any of these cases.
 #[derive(Debug, thiserror::Error)]
@@ -93,4 +95,36 @@ pub enum ReportError {
         /// Why.
         reason: String,
     },
+    /// Something is at the output path that dvti cannot prove it wrote (see `out_dir`).
+    #[error("output `{}` exists and is not a bundle dvti may replace:{}", path.display(), found.iter().map(|f| format!("\n  - {f}")).collect::<String>())]
+    NotABundle {
+        /// The path.
+        path: PathBuf,
+        /// What was found there.
+        found: Vec<String>,
+    },
+    /// A stop was requested (SIGINT, SIGTERM, SIGHUP) before the bundle was in place.
+    #[error("interrupted before the new bundle was complete; the temporary folder was removed")]
+    Interrupted,
+}
+
+impl ReportError {
+    /// How to proceed, for the errors where the user has a choice.
+    pub fn help(&self) -> Option<String> {
+        match self {
+            ReportError::NotABundle { .. } => Some(
+                "dvti replaces only a folder it wrote itself, holding exactly the files its \
+                 manifest lists, unchanged. Choose another `--out` (e.g. `--out out/run2`), or \
+                 move or delete the folder yourself if you are sure it is not needed."
+                    .into(),
+            ),
+            ReportError::BadOutput { .. } => {
+                Some("give `--out` a folder of its own, e.g. `--out out/run1`".into())
+            }
+            ReportError::Interrupted => {
+                Some("the previous bundle, if there was one, is unchanged".into())
+            }
+            _ => None,
+        }
+    }
 }
