@@ -86,6 +86,7 @@ fn bundle(wall_s: f64) -> Bundle {
                 wall_s,
             }],
             total_s: wall_s,
+            ..Timing::default()
         },
     }
 }

@@ -8,8 +8,26 @@ use std::process::ExitCode;
 
 /// Runs `dvti check`: diagnostics go to stderr, a one-line summary per file to stdout.
 /// Exits non-zero if there is any error.
-pub fn run(args: &[PathBuf]) -> ExitCode {
-    let checked = check_files(args);
+pub fn run(args: &[PathBuf], max_memory: Option<&str>) -> ExitCode {
+    let budget = match super::run::budget(max_memory) {
+        Ok(b) => b,
+        Err(e) => {
+            eprintln!("dvti check: --max-memory: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let mut checked = check_files(args);
+    // What a run would refuse for its size, `check` refuses too.
+    if !checked.has_errors() {
+        let threads = rayon::current_num_threads();
+        let over: Vec<_> = checked
+            .modules
+            .iter()
+            .flat_map(|m| crate::exec::budget::check(m, &budget, threads))
+            .map(|d| checked.sources.finish(d))
+            .collect();
+        checked.diagnostics.extend(over);
+    }
     let color = std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none();
     if !checked.diagnostics.is_empty() {
         eprint!("{}", render_terminal(&checked.diagnostics, color));

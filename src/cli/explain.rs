@@ -27,14 +27,23 @@ pub fn run(file: &Path) -> ExitCode {
         );
         return ExitCode::FAILURE;
     }
+    let budget = crate::exec::budget::Budget::machine();
+    let threads = rayon::current_num_threads();
+    let mut estimates = crate::exec::budget::module_estimates(module).into_iter();
+    let mut cost = || {
+        estimates
+            .next()
+            .map(|(_, e)| crate::exec::budget::explain(&e, threads, &budget))
+            .unwrap_or_default()
+    };
     for sc in &module.scenarios {
-        print!("{}", plan_scenario(sc).explain());
+        print!("{}{}", plan_scenario(sc).explain(), cost());
     }
     for st in &module.studies {
-        print!("{}", plan_study(st).explain());
+        print!("{}{}", plan_study(st).explain(), cost());
     }
     for l in &module.loops {
-        print!("{}", explain_loop(l));
+        print!("{}{}", explain_loop(l), cost());
     }
     ExitCode::SUCCESS
 }

@@ -28,6 +28,9 @@ enum Command {
         /// `.dvti` files to check.
         #[arg(required = true)]
         files: Vec<PathBuf>,
+        /// Memory budget the runs are checked against (as for `dvti run`).
+        #[arg(long, value_name = "SIZE")]
+        max_memory: Option<String>,
     },
     /// Format files canonically (one statement per line, stable order, comments kept).
     Fmt {
@@ -45,6 +48,9 @@ enum Command {
         /// Where the bundle goes (default: `out/<file stem>`).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Memory the run may use, e.g. `16GiB` (default: half of this machine's memory).
+        #[arg(long, value_name = "SIZE")]
+        max_memory: Option<String>,
     },
     /// Close the loop with measured data: run the file's `loop` blocks (base model fit,
     /// residual structure tests, candidate effects chosen by held-out error and BIC) and
@@ -55,6 +61,9 @@ enum Command {
         /// Where the bundle goes (default: `out/<file stem>`).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Memory the run may use, e.g. `16GiB` (default: half of this machine's memory).
+        #[arg(long, value_name = "SIZE")]
+        max_memory: Option<String>,
     },
     /// Print the compiled stage graph (stages, inputs, content hashes).
     Explain {
@@ -67,10 +76,23 @@ enum Command {
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        Command::Check { files } => check::run(&files),
+        Command::Check { files, max_memory } => check::run(&files, max_memory.as_deref()),
         Command::Fmt { check, files } => fmt::run(&files, check),
-        Command::Run { file, out } => run::run(&file, out.as_deref(), run::Mode::Run),
-        Command::Loop { file, out } => run::run(&file, out.as_deref(), run::Mode::Loop),
+        Command::Run {
+            file,
+            out,
+            max_memory,
+        } => run::run(&file, out.as_deref(), max_memory.as_deref(), run::Mode::Run),
+        Command::Loop {
+            file,
+            out,
+            max_memory,
+        } => run::run(
+            &file,
+            out.as_deref(),
+            max_memory.as_deref(),
+            run::Mode::Loop,
+        ),
         Command::Explain { file } => explain::run(&file),
     }
 }

@@ -69,13 +69,28 @@ pub enum Mode {
     Loop,
 }
 
+/// The budget of a run: `--max-memory` if given, else the machine's default.
+pub fn budget(max_memory: Option<&str>) -> Result<crate::exec::budget::Budget, String> {
+    match max_memory {
+        Some(t) => crate::exec::budget::Budget::given(t),
+        None => Ok(crate::exec::budget::Budget::machine()),
+    }
+}
+
 /// Runs `dvti run` or `dvti loop`.
-pub fn run(file: &Path, out: Option<&Path>, mode: Mode) -> ExitCode {
+pub fn run(file: &Path, out: Option<&Path>, max_memory: Option<&str>, mode: Mode) -> ExitCode {
     let cmd = match mode {
         Mode::Run => "dvti run",
         Mode::Loop => "dvti loop",
     };
     let interrupts = super::signals::Interrupts::install();
+    let budget = match budget(max_memory) {
+        Ok(b) => b,
+        Err(e) => {
+            eprintln!("{cmd}: --max-memory: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
     let checked = check_files(&[file]);
     let color = color();
     if !checked.diagnostics.is_empty() {
@@ -105,6 +120,16 @@ pub fn run(file: &Path, out: Option<&Path>, mode: Mode) -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
+    let over = crate::exec::budget::check(module, &budget, rayon::current_num_threads());
+    if !over.is_empty() {
+        let over: Vec<_> = over
+            .into_iter()
+            .map(|d| checked.sources.finish(d))
+            .collect();
+        eprint!("{}", render_terminal(&over, color));
+        eprintln!("{cmd}: nothing was run");
+        return ExitCode::FAILURE;
+    }
     let out = out.map_or_else(|| default_out(file), Path::to_path_buf);
     // Refuse an output that cannot be replaced before the work, not after it.
     if let Err(e) = check_output(&out) {
@@ -112,7 +137,7 @@ pub fn run(file: &Path, out: Option<&Path>, mode: Mode) -> ExitCode {
         eprintln!("{cmd}: nothing was run");
         return ExitCode::FAILURE;
     }
-    let bundle = match build_bundle(module, &text) {
+    let mut bundle = match build_bundle(module, &text) {
         Ok(b) => b,
         Err(e) => {
             eprint!("{}", render_exec_error(e, &checked.sources, color));
@@ -120,6 +145,10 @@ pub fn run(file: &Path, out: Option<&Path>, mode: Mode) -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
+    let threads = rayon::current_num_threads();
+    bundle.timing.estimated_peak_bytes =
+        Some(crate::exec::budget::module_peak(module, threads) as u64);
+    bundle.timing.measured_peak_bytes = crate::exec::budget::measured_peak();
     interrupts.defer();
     let stop = || interrupts.requested().is_some();
     let opts = WriteOptions {

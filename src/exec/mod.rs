@@ -14,10 +14,12 @@
 //! - [`study`]: the X/Y/Z sweeps;
 //! - [`closed_loop`]: `loop` blocks, measured data against the model and candidate effects.
 
+pub mod budget;
 pub mod bundle;
 pub mod closed_form;
 pub mod closed_loop;
 pub mod dynamics;
+pub mod estimate;
 pub mod geometry;
 pub mod runner;
 pub mod stiffness;

@@ -270,6 +270,13 @@ pub struct Timing {
     pub stages: Vec<StageTiming>,
     /// Whole run, s.
     pub total_s: f64,
+    /// The run's estimated peak memory, bytes (what the budget was checked against).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub estimated_peak_bytes: Option<u64>,
+    /// The process's measured peak resident memory when the bundle was assembled, bytes
+    /// (Linux `VmHWM`), to compare with the estimate.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub measured_peak_bytes: Option<u64>,
 }
 
 impl Timing {
