@@ -19,6 +19,7 @@ fn erri_low() -> Spectrum {
         omega_r: 0.0206,
         target_sd: None,
         span: Span::default(),
+        field_spans: Default::default(),
     }
 }
 
@@ -26,6 +27,7 @@ fn g(kind: GeometryKind) -> Geometry {
     Geometry {
         kind,
         span: Span::default(),
+        field_spans: Default::default(),
     }
 }
 

@@ -98,6 +98,7 @@ fn wagon_geometry(path: &Path, channel: &str, chord: (f64, f64), band: Band) -> 
             band,
         },
         span: Span::default(),
+        field_spans: Default::default(),
     }
 }
 
@@ -327,6 +328,7 @@ fn excitation_export_round_trip() {
             },
         },
         span: Span::default(),
+        field_spans: Default::default(),
     };
     let (p, steps) = evaluate_traced(&geom, &mut StageCtx::default()).unwrap();
     assert_eq!(p.len(), z.len());

@@ -27,6 +27,7 @@ fn analysis(name: &str, kind: AnalysisKind) -> Vec<Section> {
             name: name.into(),
             kind,
             span: Span::default(),
+            field_spans: Default::default(),
         },
         &mut ctx,
     )
@@ -64,6 +65,7 @@ fn db_case(label: &str, v_kmh: f64, q: TrackQuality) -> Db1993Case {
         n: q.n(),
         quality: Some(q),
         span: Span::default(),
+        field_spans: Default::default(),
     }
 }
 
@@ -76,6 +78,7 @@ fn table1_zimmermann() {
         pad_stiffness: pad,
         ballast_stiffness: 125e6,
         span: Span::default(),
+        field_spans: Default::default(),
     };
     let s = analysis(
         "table1",
@@ -270,6 +273,7 @@ fn limit_curve_outside_its_range_is_an_error() {
                 speeds: vec![kmh(350.0)],
             }),
             span: Span::default(),
+            field_spans: Default::default(),
         },
         &mut ctx,
     )
@@ -292,6 +296,7 @@ fn no_printed_values_for_other_inputs() {
                 pad_stiffness: 40e6,
                 ballast_stiffness: 125e6,
                 span: Span::default(),
+                field_spans: Default::default(),
             }],
         }),
     );

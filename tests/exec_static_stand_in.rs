@@ -22,6 +22,7 @@ fn stand_in(sd_mm: f64, seed: u64, wheel_load: Option<f64>) -> Track {
                 wheel_load,
             },
             span: Span::default(),
+            field_spans: Default::default(),
         }),
         ..sup::ballasted()
     }

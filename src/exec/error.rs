@@ -41,6 +41,32 @@ impl ExecError {
             "the solver rejected this declaration's values; the message says which part",
         )
     }
+
+    /// An error caused by one field's value, labelled at that value: `span` is the IR
+    /// struct's `span_of("field")` (which falls back to the declaration for a default).
+    pub fn field(
+        span: Span,
+        code: &str,
+        message: impl Into<String>,
+        help: impl Into<String>,
+    ) -> ExecError {
+        ExecError::Scenario(Box::new(
+            Diagnostic::error(code, message)
+                .with_label(span, "this value")
+                .with_help(help),
+        ))
+    }
+
+    /// Wraps a solver error caused by one field's value, labelled at that value (see
+    /// [`ExecError::field`]).
+    pub fn solver_field(span: Span, stage: &str, err: impl std::fmt::Display) -> ExecError {
+        ExecError::field(
+            span,
+            "solver",
+            format!("{stage} failed: {err}"),
+            "the solver rejected this value; the message says why",
+        )
+    }
 }
 
 impl From<DataError> for ExecError {

@@ -24,6 +24,7 @@ pub mod stiffness;
 pub mod study;
 
 mod error;
+pub mod fields;
 pub use error::ExecError;
 
 use crate::report::Section;

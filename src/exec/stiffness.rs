@@ -175,7 +175,7 @@ fn build(
             let overhang = track.overhang.unwrap_or(DEFAULT_OVERHANG);
             let t = calibration
                 .track(&setup, overhang)
-                .map_err(|e| ExecError::solver(track.span, "calibrated track", e))?;
+                .map_err(|e| super::fields::fem_error(track, e, track.span, "calibrated track"))?;
             Ok(Built::Calibrated(Box::new(Calibrated {
                 track: t,
                 measured,

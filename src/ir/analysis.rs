@@ -1,5 +1,6 @@
 //! Closed-form analyses a scenario can ask for (their formulas run in `exec`).
 
+use super::FieldSpans;
 use super::Rail;
 use crate::syntax::Span;
 use serde::Serialize;
@@ -14,6 +15,9 @@ pub struct Analysis {
     /// The declaration.
     #[serde(skip)]
     pub span: Span,
+    /// Where each field was written ([`FieldSpans`]; not serialised).
+    #[serde(skip)]
+    pub field_spans: FieldSpans,
 }
 
 /// The closed forms.
@@ -43,6 +47,9 @@ pub struct ZimmermannCase {
     /// The case block.
     #[serde(skip)]
     pub span: Span,
+    /// Where each field was written ([`FieldSpans`]; not serialised).
+    #[serde(skip)]
+    pub field_spans: FieldSpans,
 }
 
 /// Zimmermann: L = (4EI·a/C)^¼, y0 = Q·a/(2·C·L), S = Q·a/(2L), p = S/(F/2).
@@ -108,6 +115,9 @@ pub struct Db1993Case {
     /// The case block.
     #[serde(skip)]
     pub span: Span,
+    /// Where each field was written ([`FieldSpans`]; not serialised).
+    #[serde(skip)]
+    pub field_spans: FieldSpans,
 }
 
 /// DB 1993: max Q = Q·(1 + t·n·φ).

@@ -4,6 +4,7 @@
 //! An effect's settings are dvti-loop's own settings structs ([`dvti_loop::Candidate`]): the
 //! IR does not mirror them, it only adds the name and span of the declaration.
 
+use super::FieldSpans;
 use super::{DataFile, Scenario, Track};
 use crate::syntax::Span;
 use serde::Serialize;
@@ -18,6 +19,9 @@ pub struct Effect {
     /// The declaration.
     #[serde(skip)]
     pub span: Span,
+    /// Where each field was written ([`FieldSpans`]; not serialised).
+    #[serde(skip)]
+    pub field_spans: FieldSpans,
 }
 
 /// What a loop compares: the measurement and the base model it is fitted with.
@@ -73,4 +77,7 @@ pub struct ClosedLoop {
     /// The declaration.
     #[serde(skip)]
     pub span: Span,
+    /// Where each field was written ([`FieldSpans`]; not serialised).
+    #[serde(skip)]
+    pub field_spans: FieldSpans,
 }

@@ -1,6 +1,7 @@
 //! Vertical track geometry (irregularity) sources and spectra.
 
 use super::DataFile;
+use super::FieldSpans;
 use crate::syntax::Span;
 use serde::Serialize;
 
@@ -20,6 +21,9 @@ pub struct Spectrum {
     /// The declaration.
     #[serde(skip)]
     pub span: Span,
+    /// Where each field was written ([`FieldSpans`]; not serialised).
+    #[serde(skip)]
+    pub field_spans: FieldSpans,
 }
 
 /// A wavelength band, m.
@@ -59,6 +63,9 @@ pub struct Geometry {
     /// The expression.
     #[serde(skip)]
     pub span: Span,
+    /// Where each field was written ([`FieldSpans`]; not serialised).
+    #[serde(skip)]
+    pub field_spans: FieldSpans,
 }
 
 /// The geometry sources.

@@ -2,7 +2,9 @@
 //!
 //! `resolve` builds it; `plan`/`exec` turn it into solver structs. Every value is SI
 //! (m, kg, s, N, Pa, rad; ratios as fractions, so `5 %` is `0.05`). Each declaration keeps the
-//! [`Span`] it came from (`span` fields, not serialised) so later stages can point at it.
+//! [`Span`] it came from (`span` fields, not serialised) so later stages can point at it, and
+//! the spans of its fields (`field_spans`, see [`FieldSpans`]; `span_of("field")` on the
+//! struct) so an error one field causes can point at that field.
 //! References are resolved by copying: a scenario holds its whole track and vehicle, so each
 //! one can be planned without looking anything up.
 
@@ -10,6 +12,7 @@ mod analysis;
 mod closed_loop;
 mod geometry;
 mod scenario;
+mod spans;
 mod track;
 mod vehicle;
 
@@ -17,6 +20,7 @@ pub use analysis::*;
 pub use closed_loop::*;
 pub use geometry::*;
 pub use scenario::*;
+pub use spans::FieldSpans;
 pub use track::*;
 pub use vehicle::*;
 

@@ -1,5 +1,6 @@
 //! Scenarios (one simulation or set of closed-form tables) and studies (X/Y/Z sweeps).
 
+use super::FieldSpans;
 use super::{Analysis, Geometry, StiffnessSource, Track, Vehicle};
 use crate::syntax::Span;
 use serde::Serialize;
@@ -119,6 +120,9 @@ pub struct Scenario {
     /// The declaration.
     #[serde(skip)]
     pub span: Span,
+    /// Where each field was written ([`FieldSpans`]; not serialised).
+    #[serde(skip)]
+    pub field_spans: FieldSpans,
 }
 
 /// A wheel flat on one wheel: the standard flat of depth d and length L = √(8·R·d) (R the
@@ -134,6 +138,9 @@ pub struct WheelFlat {
     /// The `flat(…)` call.
     #[serde(skip)]
     pub span: Span,
+    /// Where each field was written ([`FieldSpans`]; not serialised).
+    #[serde(skip)]
+    pub field_spans: FieldSpans,
 }
 
 /// One speed level of a study (index X of Table 37).
@@ -204,4 +211,7 @@ pub struct Study {
     /// The declaration.
     #[serde(skip)]
     pub span: Span,
+    /// Where each field was written ([`FieldSpans`]; not serialised).
+    #[serde(skip)]
+    pub field_spans: FieldSpans,
 }

@@ -1,6 +1,7 @@
 //! Rails, support layers, tracks and their stiffness sources.
 
 use super::DataFile;
+use super::FieldSpans;
 use crate::syntax::Span;
 use serde::Serialize;
 
@@ -24,6 +25,9 @@ pub struct Rail {
     /// The declaration.
     #[serde(skip)]
     pub span: Span,
+    /// Where each field was written ([`FieldSpans`]; not serialised).
+    #[serde(skip)]
+    pub field_spans: FieldSpans,
 }
 
 /// A spring with an optional parallel damper (pad, under-sleeper pad, mat, subgrade).
@@ -38,6 +42,9 @@ pub struct SpringLayer {
     /// The declaration.
     #[serde(skip)]
     pub span: Span,
+    /// Where each field was written ([`FieldSpans`]; not serialised).
+    #[serde(skip)]
+    pub field_spans: FieldSpans,
 }
 
 /// The sleeper under one rail seat.
@@ -52,6 +59,9 @@ pub struct Sleeper {
     /// The declaration.
     #[serde(skip)]
     pub span: Span,
+    /// Where each field was written ([`FieldSpans`]; not serialised).
+    #[serde(skip)]
+    pub field_spans: FieldSpans,
 }
 
 /// The ballast under one rail seat.
@@ -72,6 +82,9 @@ pub struct Ballast {
     /// The declaration.
     #[serde(skip)]
     pub span: Span,
+    /// Where each field was written ([`FieldSpans`]; not serialised).
+    #[serde(skip)]
+    pub field_spans: FieldSpans,
 }
 
 /// Seat spacing.
@@ -118,6 +131,9 @@ pub struct StiffnessSource {
     /// The call that declared it.
     #[serde(skip)]
     pub span: Span,
+    /// Where each field was written ([`FieldSpans`]; not serialised).
+    #[serde(skip)]
+    pub field_spans: FieldSpans,
 }
 
 /// The kinds of stiffness source.
@@ -215,4 +231,7 @@ pub struct Track {
     /// The declaration.
     #[serde(skip)]
     pub span: Span,
+    /// Where each field was written ([`FieldSpans`]; not serialised).
+    #[serde(skip)]
+    pub field_spans: FieldSpans,
 }

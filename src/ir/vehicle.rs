@@ -3,6 +3,7 @@
 //! Positions are longitudinal, m, in the vehicle frame: x = 0 at the car-body centre,
 //! positive forward (in the running direction).
 
+use super::FieldSpans;
 use crate::syntax::Span;
 use serde::Serialize;
 
@@ -24,6 +25,9 @@ pub struct Body {
     /// The declaration.
     #[serde(skip)]
     pub span: Span,
+    /// Where each field was written ([`FieldSpans`]; not serialised).
+    #[serde(skip)]
+    pub field_spans: FieldSpans,
 }
 
 /// A wheelset.
@@ -44,6 +48,9 @@ pub struct Wheelset {
     /// The declaration.
     #[serde(skip)]
     pub span: Span,
+    /// Where each field was written ([`FieldSpans`]; not serialised).
+    #[serde(skip)]
+    pub field_spans: FieldSpans,
 }
 
 /// The force law of a suspension element (per element; see [`Suspension::count`]).
@@ -106,6 +113,9 @@ pub struct Suspension {
     /// The declaration.
     #[serde(skip)]
     pub span: Span,
+    /// Where each field was written ([`FieldSpans`]; not serialised).
+    #[serde(skip)]
+    pub field_spans: FieldSpans,
 }
 
 /// Wheel–rail contact.
@@ -142,6 +152,9 @@ pub struct Vehicle {
     /// The declaration.
     #[serde(skip)]
     pub span: Span,
+    /// Where each field was written ([`FieldSpans`]; not serialised).
+    #[serde(skip)]
+    pub field_spans: FieldSpans,
 }
 
 impl Vehicle {

@@ -24,6 +24,7 @@ pub fn r60e2() -> Rail {
         shear_modulus: 210.0e9 / 2.6,
         shear_coefficient: 0.4,
         span: Span::default(),
+        field_spans: Default::default(),
     }
 }
 
@@ -34,6 +35,7 @@ pub fn layer(name: &str, stiffness: f64, damping: f64) -> SpringLayer {
         stiffness,
         damping,
         span: Span::default(),
+        field_spans: Default::default(),
     }
 }
 
@@ -52,6 +54,7 @@ pub fn ballasted() -> Track {
             mass: 150.0,
             area: Some(0.273),
             span: Span::default(),
+            field_spans: Default::default(),
         },
         under_sleeper_pad: None,
         ballast: Ballast {
@@ -62,6 +65,7 @@ pub fn ballasted() -> Track {
             thickness: Some(0.30),
             area: Some(0.273),
             span: Span::default(),
+            field_spans: Default::default(),
         },
         sub_ballast_mat: None,
         subgrade: None,
@@ -73,6 +77,7 @@ pub fn ballasted() -> Track {
         },
         overhang: None,
         span: Span::default(),
+        field_spans: Default::default(),
     }
 }
 
@@ -88,6 +93,7 @@ pub fn benkelman(path: &str, wheel_load: Option<f64>) -> StiffnessSource {
             wheel_load,
         },
         span: Span::default(),
+        field_spans: Default::default(),
     }
 }
 

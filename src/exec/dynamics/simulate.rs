@@ -184,8 +184,8 @@ pub(super) fn step_grid(dt_max: f64, rate: Option<f64>, declared: bool) -> (f64,
 fn sim_error(sc: &ir::Scenario, v: &ir::Vehicle, e: DynError) -> ExecError {
     let stage = format!("simulate {}", sc.name);
     match e {
-        DynError::StepTooCoarse { max_step, .. } => ExecError::at(
-            sc.span,
+        DynError::StepTooCoarse { max_step, .. } => ExecError::field(
+            sc.span_of("time_step"),
             "step_too_coarse",
             format!("stage `{stage}`: {e}"),
             format!(
@@ -270,8 +270,8 @@ pub fn run(
     }
     let filtered_distinct = match filter {
         Some((fc, order)) => post::low_pass(&distinct, rate, fc, order).map_err(|e| {
-            ExecError::at(
-                sc.span,
+            ExecError::field(
+                sc.span_of("filter_cutoff"),
                 "filter",
                 format!(
                     "scenario `{}`: the {fc} Hz wheel-force filter at {rate:.1} Hz sampling: {e}",

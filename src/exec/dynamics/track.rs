@@ -14,7 +14,7 @@ use super::vehicle::convert;
 use super::{consumers, file_id, reports_of, wants, DynOutput};
 use crate::exec::runner::StageOutput;
 use crate::exec::stiffness::{fem_rail, seat_template, StiffnessResult, DEFAULT_OVERHANG};
-use crate::exec::{ExecError, StageCtx};
+use crate::exec::{fields, ExecError, StageCtx};
 use crate::ir;
 use crate::plan::{Plan, StageKind};
 use crate::report::plot::{line_plot, Axis, LinePlot, Series};
@@ -169,7 +169,11 @@ pub fn run(
     ctx.settings(format!("track_modes.{}", track_ir.name), &params);
     let mut out = DynOutput::default();
     for (tp, range, names) in groups {
-        let built = build(track_ir, &res, tp, range, params, names, stage.span)?;
+        let sc = users
+            .iter()
+            .map(|(_, s)| *s)
+            .find(|s| names.contains(&s.name));
+        let built = build(track_ir, sc, &res, tp, range, params, names, stage.span)?;
         out.tracks.push(Arc::new(built));
     }
     if wants(&reports_of(&users), ir::Report::TrackModes) && plan.runs.is_empty() {
@@ -192,6 +196,7 @@ pub fn run(
 #[allow(clippy::too_many_arguments)]
 fn build(
     t: &ir::Track,
+    sc: Option<&ir::Scenario>,
     res: &StiffnessResult,
     tp: f64,
     range: (f64, f64),
@@ -209,10 +214,10 @@ fn build(
         spacing,
         overhang: t.overhang.unwrap_or(DEFAULT_OVERHANG),
     };
-    let long =
-        embed_region(&layout, range.0, range.1).map_err(|e| ExecError::solver(t.span, &what, e))?;
+    let long = embed_region(&layout, range.0, range.1)
+        .map_err(|e| fields::modal_error(sc, t, e, t.span, &what))?;
     let (modal, stats) = ModalTrack::build(&long, &res.mesh, &params)
-        .map_err(|e| ExecError::solver(span, &what, e))?;
+        .map_err(|e| fields::modal_error(sc, t, e, span, &what))?;
     crate::exec::check_finite(
         &modal.frequencies_hz,
         "track modes",

@@ -24,6 +24,8 @@ pub struct Measured {
     pub data: DeflectionData,
     /// The section's seat numbers when the track declares its seat count.
     pub section: Option<SectionSeats>,
+    /// The track the data calibrate (for errors at one of its fields).
+    track: ir::Track,
 }
 
 impl Measured {
@@ -32,10 +34,11 @@ impl Measured {
         row_error(&self.file, &self.rows, point, message, help)
     }
 
-    /// A FEM error: point-index errors become file:line:column diagnostics, the rest are
-    /// labelled at the stiffness declaration.
+    /// A FEM error: point-index errors become file:line:column diagnostics, errors about one
+    /// field of the track are labelled at that field, the rest at `span` (the stiffness
+    /// declaration).
     pub fn fem_error(&self, e: FemError, span: Span, stage: &str) -> ExecError {
-        fem_error(&self.file, &self.rows, e, span, stage)
+        fem_error(&self.file, &self.rows, &self.track, e, span, stage)
     }
 
     /// Distinct wheel loads of the rows used (N), ascending.
@@ -71,6 +74,7 @@ fn row_error(
 fn fem_error(
     file: &BenkelmanData,
     rows: &[DeflectionRow],
+    track: &ir::Track,
     e: FemError,
     span: Span,
     stage: &str,
@@ -90,7 +94,7 @@ fn fem_error(
             format!("{}: {what}", file.file),
             "check the file and the wheel load declared with it",
         ),
-        other => ExecError::solver(span, stage, other),
+        other => crate::exec::fields::fem_error(track, other, span, stage),
     }
 }
 
@@ -121,25 +125,22 @@ pub fn read(
         |n| n.to_string_lossy().into_owned(),
     );
     let validated = DeflectionData::new(points, spacing)
-        .map_err(|e| fem_error(&data, &rows, e, file.span, "Benkelman data"))?;
+        .map_err(|e| fem_error(&data, &rows, track, e, file.span, "Benkelman data"))?;
     let mut measured = Measured {
         name,
         file: data,
         rows,
         data: validated,
         section: None,
+        track: track.clone(),
     };
-    measured.section = fit_section(&measured, track, file.span)?;
+    measured.section = fit_section(&measured, track)?;
     Ok(measured)
 }
 
 /// Checks the file's seats against the declared section: a reading beyond the declared seats
 /// is an error at its row; a file spanning fewer seats than declared cannot calibrate them.
-fn fit_section(
-    m: &Measured,
-    track: &ir::Track,
-    span: Span,
-) -> Result<Option<SectionSeats>, ExecError> {
+fn fit_section(m: &Measured, track: &ir::Track) -> Result<Option<SectionSeats>, ExecError> {
     let declared = match (&track.spacing, track.seats) {
         (_, Some(n)) => n,
         (ir::Spacing::Bays(b), None) => b.len() + 1,
@@ -179,8 +180,13 @@ fn fit_section(
     }
     let spanned = m.data.n_rail_seats();
     if spanned != convert::section_len(&section) {
-        return Err(ExecError::at(
-            span,
+        // The declared seat count (or bay list) disagrees with the file: point at it.
+        let at = match track.seats {
+            Some(_) => track.span_of("seats"),
+            None => track.span_of("spacing"),
+        };
+        return Err(ExecError::field(
+            at,
             "seat_count",
             format!(
                 "`{}` covers {spanned} rail seats ({first}…{}) but track `{}` declares \

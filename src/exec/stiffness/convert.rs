@@ -70,8 +70,8 @@ pub fn core_positions(t: &ir::Track, n: usize) -> Result<Vec<f64>, ExecError> {
         Spacing::Uniform(a) => Ok((0..n).map(|i| i as f64 * a).collect()),
         Spacing::Bays(bays) => {
             if bays.len() + 1 != n {
-                return Err(ExecError::at(
-                    t.span,
+                return Err(ExecError::field(
+                    t.span_of("spacing"),
                     "seat_count",
                     format!(
                         "track `{}` lists {} bays ({} seats) but its section has {n} seats",
@@ -126,9 +126,9 @@ pub fn fem_track(
         supports,
         overhang: t.overhang.unwrap_or(DEFAULT_OVERHANG),
     };
-    track
-        .validate()
-        .map_err(|e| ExecError::solver(t.span, &format!("track `{}`", t.name), e))?;
+    track.validate().map_err(|e| {
+        crate::exec::fields::fem_error(t, e, t.span, &format!("track `{}`", t.name))
+    })?;
     Ok(track)
 }
 
@@ -167,8 +167,8 @@ pub fn uniform_spacing(t: &ir::Track) -> Result<f64, ExecError> {
             {
                 Ok(first)
             } else {
-                Err(ExecError::at(
-                    t.span,
+                Err(ExecError::field(
+                    t.span_of("spacing"),
                     "calibration_spacing",
                     format!(
                         "track `{}` has unequal bays, but calibration against Benkelman \

@@ -3,8 +3,8 @@
 use super::{count, decl_span, num, num_list, record, string, symbol, Cx, Fields, Limit};
 use crate::diag::Diagnostic;
 use crate::ir::{
-    Analysis, AnalysisKind, Db1993, Db1993Case, LimitCurve, MinLength, TrackQuality, TrainKind,
-    Wavelength, Zimmermann, ZimmermannCase,
+    Analysis, AnalysisKind, Db1993, Db1993Case, FieldSpans, LimitCurve, MinLength, TrackQuality,
+    TrainKind, Wavelength, Zimmermann, ZimmermannCase,
 };
 use crate::resolve::builtins::{QUALITIES, TRAINS};
 use crate::resolve::value::{Record, VKind};
@@ -38,7 +38,7 @@ fn label(cx: &mut Cx<'_>, f: &mut Fields<'_>, rec: &Record) -> Option<String> {
 }
 
 /// Reports fields of `rec` that are neither read nor `case` blocks.
-fn finish_with_cases(cx: &mut Cx<'_>, f: Fields<'_>) {
+fn finish_with_cases(cx: &mut Cx<'_>, f: Fields<'_>) -> FieldSpans {
     // `case` blocks are read separately.
     let rec = f.rec;
     let mut f = f;
@@ -47,10 +47,10 @@ fn finish_with_cases(cx: &mut Cx<'_>, f: Fields<'_>) {
             f.mark(&c.key);
         }
     }
-    f.finish(cx);
+    f.finish(cx)
 }
 
-fn zimmermann(cx: &mut Cx<'_>, rec: &Record) -> Option<Zimmermann> {
+fn zimmermann(cx: &mut Cx<'_>, rec: &Record) -> Option<(Zimmermann, FieldSpans)> {
     let mut f = Fields::new(rec);
     let rail = f
         .req(cx, "rail", "r60e2")
@@ -114,9 +114,11 @@ fn zimmermann(cx: &mut Cx<'_>, rec: &Record) -> Option<Zimmermann> {
         } else {
             Some(None)
         };
-        if own {
-            cf.finish(cx);
-        }
+        let case_spans = if own {
+            cf.finish(cx)
+        } else {
+            FieldSpans::new()
+        };
         let (Some(lbl), Some(pad), Some(bal)) = (lbl, pad, bal) else {
             ok = false;
             continue;
@@ -147,22 +149,26 @@ fn zimmermann(cx: &mut Cx<'_>, rec: &Record) -> Option<Zimmermann> {
             pad_stiffness: pad,
             ballast_stiffness: bal,
             span: decl_span(c),
+            field_spans: case_spans,
         });
     }
-    finish_with_cases(cx, f);
+    let mut spans = finish_with_cases(cx, f);
     if !ok {
         return None;
     }
-    Some(Zimmermann {
-        rail: rail?,
+    let rail = rail?;
+    spans.nest("rail", &rail.field_spans);
+    let z = Zimmermann {
+        rail,
         spacing: a?,
         wheel_load: q?,
         sleeper_area: area?,
         cases: out,
-    })
+    };
+    Some((z, spans))
 }
 
-fn db1993(cx: &mut Cx<'_>, rec: &Record) -> Option<Db1993> {
+fn db1993(cx: &mut Cx<'_>, rec: &Record) -> Option<(Db1993, FieldSpans)> {
     let mut f = Fields::new(rec);
     let t = f.num_or(cx, "t", Dim::NONE, Limit::Positive, "3", 3.0);
     let train = f.symbol_or(cx, "train", TRAINS, "passenger");
@@ -188,7 +194,7 @@ fn db1993(cx: &mut Cx<'_>, rec: &Record) -> Option<Db1993> {
                         (tq.n(), Some(tq))
                     }),
                 });
-        cf.finish(cx);
+        let field_spans = cf.finish(cx);
         match (lbl, v, quality) {
             (Some(label), Some(speed), Some((n, quality))) => out.push(Db1993Case {
                 label,
@@ -196,6 +202,7 @@ fn db1993(cx: &mut Cx<'_>, rec: &Record) -> Option<Db1993> {
                 n,
                 quality,
                 span: decl_span(c),
+                field_spans,
             }),
             _ => ok = false,
         }
@@ -211,11 +218,11 @@ fn db1993(cx: &mut Cx<'_>, rec: &Record) -> Option<Db1993> {
         );
         ok = false;
     }
-    finish_with_cases(cx, f);
+    let spans = finish_with_cases(cx, f);
     if !ok {
         return None;
     }
-    Some(Db1993 {
+    let d = Db1993 {
         t: t?,
         train: if train? == "freight" {
             TrainKind::Freight
@@ -224,7 +231,8 @@ fn db1993(cx: &mut Cx<'_>, rec: &Record) -> Option<Db1993> {
         },
         wheel_load: q?,
         cases: out,
-    })
+    };
+    Some((d, spans))
 }
 
 fn speeds(cx: &mut Cx<'_>, f: &mut Fields<'_>) -> Option<Vec<f64>> {
@@ -234,14 +242,20 @@ fn speeds(cx: &mut Cx<'_>, f: &mut Fields<'_>) -> Option<Vec<f64>> {
 
 /// One analysis block (`kind` is one of [`ANALYSES`]).
 pub(crate) fn analysis(cx: &mut Cx<'_>, rec: &Record) -> Option<Analysis> {
-    let kind = match rec.kind.as_str() {
-        "zimmermann" => AnalysisKind::Zimmermann(zimmermann(cx, rec)?),
-        "db1993" => AnalysisKind::Db1993(db1993(cx, rec)?),
+    let (kind, field_spans) = match rec.kind.as_str() {
+        "zimmermann" => {
+            let (z, spans) = zimmermann(cx, rec)?;
+            (AnalysisKind::Zimmermann(z), spans)
+        }
+        "db1993" => {
+            let (d, spans) = db1993(cx, rec)?;
+            (AnalysisKind::Db1993(d), spans)
+        }
         "limit_curve" => {
             let mut f = Fields::new(rec);
             let q = f.opt_num(cx, "wheel_load", Dim::FORCE, Limit::Positive, "105 kN");
             let v = speeds(cx, &mut f);
-            f.finish(cx);
+            let spans = f.finish(cx);
             let v = v?;
             // §6.4: the curve is stated for straight track, 60 ≤ V ≤ 300 km/h.
             if let Some(bad) = v
@@ -262,10 +276,11 @@ pub(crate) fn analysis(cx: &mut Cx<'_>, rec: &Record) -> Option<Analysis> {
                 );
                 return None;
             }
-            AnalysisKind::LimitCurve(LimitCurve {
+            let l = LimitCurve {
                 wheel_load: q?,
                 speeds: v,
-            })
+            };
+            (AnalysisKind::LimitCurve(l), spans)
         }
         "min_length" => {
             let mut f = Fields::new(rec);
@@ -281,13 +296,14 @@ pub(crate) fn analysis(cx: &mut Cx<'_>, rec: &Record) -> Option<Analysis> {
                 .and_then(|v| count(cx, v, 1, "repeats"));
             let r = f.req_num(cx, "round_down_to", Dim::LENGTH, Limit::Positive, "50 m");
             let v = speeds(cx, &mut f);
-            f.finish(cx);
-            AnalysisKind::MinLength(MinLength {
+            let spans = f.finish(cx);
+            let m = MinLength {
                 car_body_frequency: fr?,
                 repeats: u32::try_from(n?).ok()?,
                 round_down_to: r?,
                 speeds: v?,
-            })
+            };
+            (AnalysisKind::MinLength(m), spans)
         }
         _ => {
             let mut f = Fields::new(rec);
@@ -302,16 +318,18 @@ pub(crate) fn analysis(cx: &mut Cx<'_>, rec: &Record) -> Option<Analysis> {
                 )
             });
             let v = speeds(cx, &mut f);
-            f.finish(cx);
-            AnalysisKind::Wavelength(Wavelength {
+            let spans = f.finish(cx);
+            let w = Wavelength {
                 frequencies: fr?,
                 speeds: v?,
-            })
+            };
+            (AnalysisKind::Wavelength(w), spans)
         }
     };
     Some(Analysis {
         name: rec.name.clone().unwrap_or_else(|| rec.kind.clone()),
         kind,
         span: decl_span(rec),
+        field_spans,
     })
 }

@@ -7,7 +7,7 @@
 
 use super::{decl_span, list, num, record, symbol, track, Cx, Fields, Limit};
 use crate::diag::Diagnostic;
-use crate::ir::{ClosedLoop, Effect, LoopSubject, StiffnessKind};
+use crate::ir::{ClosedLoop, Effect, FieldSpans, LoopSubject, StiffnessKind};
 use crate::resolve::builtins::PHYSICS;
 use crate::resolve::value::{Record, VKind, Value};
 use crate::units::Dim;
@@ -25,11 +25,12 @@ pub(crate) fn effect(cx: &mut Cx<'_>, rec: &Record) -> Option<Effect> {
         .and_then(|v| symbol(cx, v, "physics", PHYSICS));
     // Read every field before giving up, so one pass reports all problems.
     let candidate = physics.and_then(|p| settings(cx, &mut f, p));
-    f.finish(cx);
+    let field_spans = f.finish(cx);
     Some(Effect {
         name: rec.name.clone().unwrap_or_else(|| "effect".into()),
         candidate: candidate?,
         span: decl_span(rec),
+        field_spans,
     })
 }
 
@@ -225,7 +226,13 @@ fn settings(cx: &mut Cx<'_>, f: &mut Fields<'_>, physics: &str) -> Option<Candid
 fn wheel_load_series(
     cx: &mut Cx<'_>,
     v: &Value,
-) -> Option<(crate::ir::DataFile, String, bool, crate::syntax::Span)> {
+) -> Option<(
+    crate::ir::DataFile,
+    String,
+    bool,
+    crate::syntax::Span,
+    FieldSpans,
+)> {
     let call = match &v.kind {
         VKind::Call(c) if c.func == "wheel_load_series" => c,
         VKind::Error => return None,
@@ -268,8 +275,8 @@ fn wheel_load_series(
             }
         },
     };
-    f.finish(cx);
-    Some((file?, wheel?, filtered?, call.span))
+    let spans = f.finish(cx);
+    Some((file?, wheel?, filtered?, call.span, spans))
 }
 
 /// A range `lo .. hi` of quantities of dimension `dim` with lo < hi, or the default.
@@ -464,10 +471,11 @@ pub(crate) fn closed_loop(
             }
         }
     }
-    f.finish(cx);
+    let mut field_spans = f.finish(cx);
     let subject = if is_scenario {
         let sc = scenario_model?;
-        let (file, wheel, filtered, span) = series??;
+        let (file, wheel, filtered, span, spans) = series??;
+        field_spans.nest("measured", &spans);
         if !matches!(
             sc.model,
             crate::ir::Model::Rigid | crate::ir::Model::Flexible
@@ -493,6 +501,7 @@ pub(crate) fn closed_loop(
     } else {
         let mut track = track_model?;
         if let Some(src) = measured? {
+            field_spans.nest("measured", &src.field_spans);
             track.stiffness = Some(src);
         }
         let is_benkelman = matches!(
@@ -545,5 +554,6 @@ pub(crate) fn closed_loop(
         significance: sig,
         max_rounds: usize::try_from(rounds?).ok()?,
         span: decl_span(rec),
+        field_spans,
     })
 }

@@ -3,7 +3,7 @@
 
 use super::{data_file, decl_span, list, record, seed, string, Cx, Fields, Limit};
 use crate::diag::Diagnostic;
-use crate::ir::{Band, Chord, Geometry, GeometryKind, Spectrum};
+use crate::ir::{Band, Chord, FieldSpans, Geometry, GeometryKind, Spectrum};
 use crate::resolve::value::{Call, Record, VKind, Value};
 use crate::units::Dim;
 
@@ -32,7 +32,7 @@ pub(crate) fn spectrum(cx: &mut Cx<'_>, rec: &Record) -> Option<Spectrum> {
         "0.0206 rad/m",
     );
     let sd = f.opt_num(cx, "sd", Dim::LENGTH, Limit::Positive, "0.91 mm");
-    f.finish(cx);
+    let field_spans = f.finish(cx);
     Some(Spectrum {
         name: rec.name.clone().unwrap_or_default(),
         a: a?,
@@ -40,6 +40,7 @@ pub(crate) fn spectrum(cx: &mut Cx<'_>, rec: &Record) -> Option<Spectrum> {
         omega_r: wr?,
         target_sd: sd?,
         span: decl_span(rec),
+        field_spans,
     })
 }
 
@@ -106,7 +107,7 @@ fn band(cx: &mut Cx<'_>, v: &Value) -> Option<Band> {
     }
 }
 
-fn chord(cx: &mut Cx<'_>, v: &Value) -> Option<Chord> {
+fn chord(cx: &mut Cx<'_>, v: &Value) -> Option<(Chord, FieldSpans)> {
     let c = match &v.kind {
         VKind::Call(c) if c.func == "chord" => c,
         VKind::Error => return None,
@@ -126,10 +127,11 @@ fn chord(cx: &mut Cx<'_>, v: &Value) -> Option<Chord> {
     let mut f = Fields::new(&rec);
     let b = f.req_num(cx, "behind", Dim::LENGTH, Limit::Positive, "2 m");
     let a = f.req_num(cx, "ahead", Dim::LENGTH, Limit::Positive, "4 m");
-    Some(Chord {
+    let ch = Chord {
         behind: b?,
         ahead: a?,
-    })
+    };
+    Some((ch, f.spans()))
 }
 
 const GEOMETRY_FUNCS: &[&str] = &[
@@ -164,27 +166,35 @@ pub(crate) fn geometry(cx: &mut Cx<'_>, v: &Value, what: &str) -> Option<Geometr
             return None;
         }
     };
-    let kind = geometry_kind(cx, call)?;
+    let (kind, field_spans) = geometry_kind(cx, call)?;
     Some(Geometry {
         kind,
         span: call.span,
+        field_spans,
     })
 }
 
-fn geometry_kind(cx: &mut Cx<'_>, c: &Call) -> Option<GeometryKind> {
+/// The kind of a geometry call and where its arguments are written (a nested source's under
+/// `source.`, a spectrum's under `spectrum.`).
+fn geometry_kind(cx: &mut Cx<'_>, c: &Call) -> Option<(GeometryKind, FieldSpans)> {
     let rec = c.as_record();
     let mut f = Fields::new(&rec);
     let sub = |cx: &mut Cx<'_>, f: &mut Fields<'_>| {
-        f.req(cx, "source", "g2012")
-            .and_then(|v| geometry(cx, v, "source"))
-            .map(Box::new)
+        let g = f
+            .req(cx, "source", "g2012")
+            .and_then(|v| geometry(cx, v, "source"))?;
+        f.nest("source", &g.field_spans);
+        Some(Box::new(g))
     };
-    Some(match c.func {
+    let kind = match c.func {
         "psd" => {
             let sp = f
                 .req(cx, "spectrum", "erri_low_vertical")
                 .and_then(|v| record(cx, v, "spectrum", "spectrum"))
                 .and_then(|r| spectrum(cx, r));
+            if let Some(sp) = &sp {
+                f.nest("spectrum", &sp.field_spans);
+            }
             let length = f.req_num(cx, "length", Dim::LENGTH, Limit::Positive, "500 m");
             let b = match f.opt("band") {
                 None => Some(Band::default()),
@@ -255,7 +265,11 @@ fn geometry_kind(cx: &mut Cx<'_>, c: &Call) -> Option<GeometryKind> {
             };
             let ch = f
                 .req(cx, "chord", "chord(behind = 2 m, ahead = 4 m)")
-                .and_then(|v| chord(cx, v));
+                .and_then(|v| chord(cx, v))
+                .map(|(ch, spans)| {
+                    f.nest("chord", &spans);
+                    ch
+                });
             let b = match f.opt("band") {
                 None => Some(Band::default()),
                 Some(v) => band(cx, v),
@@ -287,9 +301,12 @@ fn geometry_kind(cx: &mut Cx<'_>, c: &Call) -> Option<GeometryKind> {
                 .and_then(|v| list(cx, v, "sources"))?;
             let mut parts = Vec::new();
             let mut ok = true;
-            for i in &items {
+            for (k, i) in items.iter().enumerate() {
                 match geometry(cx, i, "sources") {
-                    Some(g) => parts.push(g),
+                    Some(g) => {
+                        f.nest(&format!("sources.{k}"), &g.field_spans);
+                        parts.push(g);
+                    }
                     None => ok = false,
                 }
             }
@@ -324,5 +341,6 @@ fn geometry_kind(cx: &mut Cx<'_>, c: &Call) -> Option<GeometryKind> {
                 length: l?,
             }
         }
-    })
+    };
+    Some((kind, f.spans()))
 }

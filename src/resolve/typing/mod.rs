@@ -22,7 +22,7 @@ pub(crate) use geometry::spectrum;
 use super::builtins::G;
 use super::value::{Record, VKind, Value};
 use crate::diag::{did_you_mean, Diagnostic};
-use crate::ir::DataFile;
+use crate::ir::{DataFile, FieldSpans};
 use crate::syntax::Span;
 use crate::units::{format_number, Dim};
 use std::path::Path;
@@ -50,10 +50,12 @@ pub(crate) enum Limit {
     Fraction,
 }
 
-/// Reads the fields of one record and remembers which were read.
+/// Reads the fields of one record and remembers which were read, and where each field that
+/// was read is written ([`FieldSpans`], for the IR struct built from the record).
 pub(crate) struct Fields<'r> {
     pub rec: &'r Record,
     read: Vec<&'static str>,
+    spans: FieldSpans,
     /// Fields handled elsewhere (nested blocks read by the caller).
     marked: Vec<String>,
     /// More names to suggest for misspelt fields.
@@ -65,6 +67,7 @@ impl<'r> Fields<'r> {
         Fields {
             rec,
             read: Vec::new(),
+            spans: FieldSpans::new(),
             marked: Vec::new(),
             suggest: Vec::new(),
         }
@@ -85,10 +88,23 @@ impl<'r> Fields<'r> {
         self.rec.describe()
     }
 
-    /// The value of `key`, if set.
+    /// The value of `key`, if set (its span is recorded for [`Fields::spans`]).
     pub fn opt(&mut self, key: &'static str) -> Option<&'r Value> {
         self.read.push(key);
-        self.rec.field(key).map(|f| &f.value)
+        let f = self.rec.field(key)?;
+        self.spans.insert(key, f.value.span);
+        Some(&f.value)
+    }
+
+    /// Records the fields of a nested block or call read as `key` under `key.` (see
+    /// [`FieldSpans::nest`]).
+    pub fn nest(&mut self, key: &str, inner: &FieldSpans) {
+        self.spans.nest(key, inner);
+    }
+
+    /// Where each field read so far is written.
+    pub fn spans(&self) -> FieldSpans {
+        self.spans.clone()
     }
 
     /// The value of `key`; reports it missing otherwise (`example` shows how to write it).
@@ -174,8 +190,9 @@ impl<'r> Fields<'r> {
         }
     }
 
-    /// Reports every field that no getter asked for.
-    pub fn finish(self, cx: &mut Cx<'_>) {
+    /// Reports every field that no getter asked for; gives back where the fields read are
+    /// written.
+    pub fn finish(self, cx: &mut Cx<'_>) -> FieldSpans {
         for f in &self.rec.fields {
             if self.read.contains(&f.key.as_str()) || self.marked.contains(&f.key) {
                 continue;
@@ -199,6 +216,7 @@ impl<'r> Fields<'r> {
                 .with_help(help),
             );
         }
+        self.spans
     }
 }
 

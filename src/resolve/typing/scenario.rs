@@ -111,7 +111,7 @@ pub(crate) fn scenario(cx: &mut Cx<'_>, rec: &Record) -> Option<Scenario> {
         }
     }
     f.suggest_also(ANALYSES);
-    f.finish(cx);
+    let field_spans = f.finish(cx);
     let (veh, trk, geo, speed, model) = (veh?, trk?, geo?, speed?, model?);
     let model = match model {
         Some("static") => Model::Static,
@@ -196,6 +196,7 @@ pub(crate) fn scenario(cx: &mut Cx<'_>, rec: &Record) -> Option<Scenario> {
         analyses,
         wheel_defects: defects?,
         span: decl_span(rec),
+        field_spans,
     })
 }
 
@@ -234,13 +235,14 @@ fn wheel_defects(cx: &mut Cx<'_>, v: &Value) -> Option<Vec<WheelFlat>> {
             .map(str::to_string);
         let depth = f.req_num(cx, "depth", Dim::LENGTH, Limit::Positive, "0.6 mm");
         let start = f.num_or(cx, "start", Dim::LENGTH, Limit::NonNegative, "0.4 m", 0.0);
-        f.finish(cx);
+        let field_spans = f.finish(cx);
         match (wheel, depth, start) {
             (Some(wheel), Some(depth), Some(start)) => out.push(WheelFlat {
                 wheel,
                 depth,
                 start,
                 span: call.span,
+                field_spans,
             }),
             _ => ok = false,
         }
@@ -315,7 +317,8 @@ pub(crate) fn study(cx: &mut Cx<'_>, rec: &Record) -> Option<Study> {
             )
             .map(Some),
         };
-        xf.finish(cx);
+        let spans = xf.finish(cx);
+        f.nest("x", &spans);
         if let (Some(v), Some(fs)) = (v, fs) {
             if let Some(fs) = &fs {
                 if fs.len() != v.len() {
@@ -353,7 +356,8 @@ pub(crate) fn study(cx: &mut Cx<'_>, rec: &Record) -> Option<Study> {
             let items = yf
                 .req(cx, "geometry", "[g1, g2]")
                 .and_then(|v| list(cx, v, "geometry"));
-            yf.finish(cx);
+            let spans = yf.finish(cx);
+            f.nest("y", &spans);
             items.and_then(|items| {
                 if items.len() > MAX_LEVELS {
                     too_many(cx, y.span, "geometry", items.len());
@@ -383,7 +387,8 @@ pub(crate) fn study(cx: &mut Cx<'_>, rec: &Record) -> Option<Study> {
             let items = zf
                 .req(cx, "stiffness", "[me1, me3]")
                 .and_then(|v| list(cx, v, "stiffness"));
-            zf.finish(cx);
+            let spans = zf.finish(cx);
+            f.nest("z", &spans);
             items.and_then(|items| {
                 if items.len() > MAX_LEVELS {
                     too_many(cx, z.span, "stiffness", items.len());
@@ -410,7 +415,7 @@ pub(crate) fn study(cx: &mut Cx<'_>, rec: &Record) -> Option<Study> {
         None => Some(Vec::new()),
         Some(v) => reports(cx, v),
     };
-    f.finish(cx);
+    let field_spans = f.finish(cx);
     let (base, speeds, geometries, stiffnesses, runs_v) =
         (base?, speeds?, geometries?, stiffnesses?, runs_v?);
     let items = list(cx, runs_v, "runs")?;
@@ -561,5 +566,6 @@ pub(crate) fn study(cx: &mut Cx<'_>, rec: &Record) -> Option<Study> {
         runs,
         reports: reps?,
         span: decl_span(rec),
+        field_spans,
     })
 }

@@ -3,8 +3,8 @@
 use super::{count, data_file, decl_span, num_list, record, seed, Cx, Fields, Limit};
 use crate::diag::Diagnostic;
 use crate::ir::{
-    Ballast, BeamTheory, CalibratedParameter, Calibration, Mesh, Rail, Sleeper, Spacing,
-    SpringLayer, StiffnessKind, StiffnessSource, Track,
+    Ballast, BeamTheory, CalibratedParameter, Calibration, FieldSpans, Mesh, Rail, Sleeper,
+    Spacing, SpringLayer, StiffnessKind, StiffnessSource, Track,
 };
 use crate::resolve::builtins::{PARAMETERS, THEORIES};
 use crate::resolve::value::{Record, VKind, Value};
@@ -43,7 +43,7 @@ pub(crate) fn rail(cx: &mut Cx<'_>, rec: &Record) -> Option<Rail> {
         "80770 N/mm^2",
     );
     let k = f.req_num(cx, "shear_coefficient", Dim::NONE, Limit::Positive, "0.4");
-    f.finish(cx);
+    let field_spans = f.finish(cx);
     Some(Rail {
         name: rec.name.clone().unwrap_or_else(|| "rail".into()),
         youngs_modulus: e?,
@@ -53,6 +53,7 @@ pub(crate) fn rail(cx: &mut Cx<'_>, rec: &Record) -> Option<Rail> {
         shear_modulus: g?,
         shear_coefficient: k?,
         span: decl_span(rec),
+        field_spans,
     })
 }
 
@@ -74,7 +75,7 @@ pub(crate) fn layer(cx: &mut Cx<'_>, rec: &Record) -> Option<SpringLayer> {
         "50 kN*s/m",
         0.0,
     );
-    f.finish(cx);
+    let field_spans = f.finish(cx);
     Some(SpringLayer {
         name: if rec.top_level {
             rec.name.clone()
@@ -84,6 +85,7 @@ pub(crate) fn layer(cx: &mut Cx<'_>, rec: &Record) -> Option<SpringLayer> {
         stiffness: k?,
         damping: c?,
         span: decl_span(rec),
+        field_spans,
     })
 }
 
@@ -92,7 +94,7 @@ pub(crate) fn sleeper(cx: &mut Cx<'_>, rec: &Record) -> Option<Sleeper> {
     let mut f = Fields::new(rec);
     let m = f.req_num(cx, "mass", Dim::MASS, Limit::Positive, "150 kg");
     let a = f.opt_num(cx, "area", Dim::AREA, Limit::Positive, "273000 mm^2");
-    f.finish(cx);
+    let field_spans = f.finish(cx);
     Some(Sleeper {
         name: if rec.top_level {
             rec.name.clone()
@@ -102,6 +104,7 @@ pub(crate) fn sleeper(cx: &mut Cx<'_>, rec: &Record) -> Option<Sleeper> {
         mass: m?,
         area: a?,
         span: decl_span(rec),
+        field_spans,
     })
 }
 
@@ -127,7 +130,7 @@ fn ballast(cx: &mut Cx<'_>, rec: &Record) -> Option<Ballast> {
         0.0,
     );
     let m = f.num_or(cx, "mass", Dim::MASS, Limit::NonNegative, "400 kg", 0.0);
-    f.finish(cx);
+    let field_spans = f.finish(cx);
     let (k, e, h, a) = (k?, e?, h?, a?);
     let stiffness = match (k, e) {
         (Some(_), Some(_)) => {
@@ -183,6 +186,7 @@ fn ballast(cx: &mut Cx<'_>, rec: &Record) -> Option<Ballast> {
         thickness: h,
         area: a,
         span: decl_span(rec),
+        field_spans,
     })
 }
 
@@ -246,11 +250,17 @@ pub(crate) fn stiffness_source(cx: &mut Cx<'_>, v: &Value, what: &str) -> Option
     Some(StiffnessSource {
         kind,
         span: call.span,
+        field_spans: f.spans(),
     })
 }
 
 /// A `calibration = …` value.
 pub(crate) fn calibration(cx: &mut Cx<'_>, v: &Value) -> Option<Calibration> {
+    calibration_spanned(cx, v).map(|(c, _)| c)
+}
+
+/// A `calibration = …` value and where its arguments are written.
+fn calibration_spanned(cx: &mut Cx<'_>, v: &Value) -> Option<(Calibration, FieldSpans)> {
     let call = match &v.kind {
         VKind::Call(c) if c.func == "dissertation" || c.func == "least_squares" => c,
         VKind::Error => return None,
@@ -283,10 +293,11 @@ pub(crate) fn calibration(cx: &mut Cx<'_>, v: &Value) -> Option<Calibration> {
             1e-5,
         );
         let it = f.count_or(cx, "max_iterations", 1, 30);
-        Some(Calibration::Dissertation {
+        let c = Calibration::Dissertation {
             tolerance: tol?,
             max_iterations: usize::try_from(it?).ok()?,
-        })
+        };
+        Some((c, f.spans()))
     } else {
         // The weight multiplies (ln k_{j+1} − ln k_j)² against squared deflection residuals,
         // so it is an area; the default is the FEM crate's 1e-3 mm².
@@ -300,29 +311,31 @@ pub(crate) fn calibration(cx: &mut Cx<'_>, v: &Value) -> Option<Calibration> {
         );
         let it = f.count_or(cx, "max_iterations", 1, 100);
         let p = f.symbol_or(cx, "parameter", PARAMETERS, "ballast");
-        Some(Calibration::LeastSquares {
+        let c = Calibration::LeastSquares {
             regularisation: r?,
             max_iterations: usize::try_from(it?).ok()?,
             parameter: match p? {
                 "support" => CalibratedParameter::Support,
                 _ => CalibratedParameter::Ballast,
             },
-        })
+        };
+        Some((c, f.spans()))
     }
 }
 
-fn mesh(cx: &mut Cx<'_>, rec: &Record) -> Option<Mesh> {
+fn mesh(cx: &mut Cx<'_>, rec: &Record) -> Option<(Mesh, FieldSpans)> {
     let mut f = Fields::new(rec);
     let n = f.count_or(cx, "elements_per_bay", 1, 4);
     let t = f.symbol_or(cx, "theory", THEORIES, "euler_bernoulli");
-    f.finish(cx);
-    Some(Mesh {
+    let spans = f.finish(cx);
+    let m = Mesh {
         elements_per_bay: usize::try_from(n?).ok()?,
         theory: match t? {
             "timoshenko" => BeamTheory::Timoshenko,
             _ => BeamTheory::EulerBernoulli,
         },
-    })
+    };
+    Some((m, spans))
 }
 
 /// A `track` block.
@@ -369,14 +382,22 @@ pub(crate) fn track(cx: &mut Cx<'_>, rec: &Record) -> Option<Track> {
     let calib_v = f.opt("calibration");
     let calib = match calib_v {
         None => Some(None),
-        Some(v) => calibration(cx, v).map(Some),
+        Some(v) => calibration_spanned(cx, v).map(|(c, spans)| {
+            f.nest("calibration", &spans);
+            Some(c)
+        }),
     };
     let mesh_v = match f.opt("mesh") {
         None => Some(Mesh::default()),
-        Some(v) => record(cx, v, "mesh", "mesh").and_then(|r| mesh(cx, r)),
+        Some(v) => record(cx, v, "mesh", "mesh")
+            .and_then(|r| mesh(cx, r))
+            .map(|(m, spans)| {
+                f.nest("mesh", &spans);
+                m
+            }),
     };
     let overhang = f.opt_num(cx, "overhang", Dim::LENGTH, Limit::NonNegative, "1.2 m");
-    f.finish(cx);
+    let mut field_spans = f.finish(cx);
 
     let (spacing, seats, stiffness, calib) = (spacing?, seats?, stiffness?, calib?);
     if let (Spacing::Bays(b), Some(n)) = (&spacing, seats) {
@@ -417,22 +438,47 @@ pub(crate) fn track(cx: &mut Cx<'_>, rec: &Record) -> Option<Track> {
         }
     }
     let boundary = usize::try_from(boundary?).ok()?;
+    let (rail_v, pad, sl, ballast_v) = (rail_v?, pad?, sl?, ballast_v?);
+    let (usp, mat, subgrade) = (usp?, mat?, subgrade?);
+    nest_parts(
+        &mut field_spans,
+        &[
+            ("rail", Some(&rail_v.field_spans)),
+            ("pad", Some(&pad.field_spans)),
+            ("sleeper", Some(&sl.field_spans)),
+            ("ballast", Some(&ballast_v.field_spans)),
+            ("under_sleeper_pad", usp.as_ref().map(|l| &l.field_spans)),
+            ("sub_ballast_mat", mat.as_ref().map(|l| &l.field_spans)),
+            ("subgrade", subgrade.as_ref().map(|l| &l.field_spans)),
+            ("stiffness", stiffness.as_ref().map(|s| &s.field_spans)),
+        ],
+    );
     Some(Track {
         name: rec.name.clone().unwrap_or_else(|| "track".into()),
-        rail: rail_v?,
+        rail: rail_v,
         spacing,
         seats,
         boundary_seats: boundary,
-        pad: pad?,
-        sleeper: sl?,
-        under_sleeper_pad: usp?,
-        ballast: ballast_v?,
-        sub_ballast_mat: mat?,
-        subgrade: subgrade?,
+        pad,
+        sleeper: sl,
+        under_sleeper_pad: usp,
+        ballast: ballast_v,
+        sub_ballast_mat: mat,
+        subgrade,
         stiffness,
         calibration: calib,
         mesh: mesh_v?,
         overhang: overhang?,
         span: decl_span(rec),
+        field_spans,
     })
+}
+
+/// Adds the field spans of a track's parts under their field names.
+fn nest_parts(spans: &mut FieldSpans, parts: &[(&str, Option<&FieldSpans>)]) {
+    for (key, inner) in parts {
+        if let Some(inner) = inner {
+            spans.nest(key, inner);
+        }
+    }
 }

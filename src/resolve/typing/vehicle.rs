@@ -2,7 +2,7 @@
 
 use super::{decl_span, num_list, Cx, Fields, Limit};
 use crate::diag::{did_you_mean, Diagnostic};
-use crate::ir::{Body, Contact, Suspension, SuspensionLaw, Vehicle, Wheelset};
+use crate::ir::{Body, Contact, FieldSpans, Suspension, SuspensionLaw, Vehicle, Wheelset};
 use crate::resolve::value::{Record, VKind, Value};
 use crate::syntax::Span;
 use crate::units::Dim;
@@ -33,7 +33,7 @@ fn body(cx: &mut Cx<'_>, rec: &Record) -> Option<Body> {
         "2397000 kg*m^2",
     );
     let x = f.num_or(cx, "x", Dim::LENGTH, Limit::Any, "0 m", 0.0);
-    f.finish(cx);
+    let field_spans = f.finish(cx);
     Some(Body {
         name: rec.name.clone().unwrap_or_default(),
         mass: m?,
@@ -42,6 +42,7 @@ fn body(cx: &mut Cx<'_>, rec: &Record) -> Option<Body> {
         yaw_inertia: izz?,
         x: x?,
         span: decl_span(rec),
+        field_spans,
     })
 }
 
@@ -77,7 +78,7 @@ fn wheelset(cx: &mut Cx<'_>, rec: &Record) -> Option<(Wheelset, Span)> {
         .req(cx, "carrier", "bogie_front")
         .and_then(|v| reference(cx, v, "carrier"));
     let wheels = f.count_or(cx, "wheels", 1, 2);
-    f.finish(cx);
+    let field_spans = f.finish(cx);
     let radius = match (r?, d?) {
         (Some(r), None) => r,
         (None, Some(d)) => d / 2.0,
@@ -119,6 +120,7 @@ fn wheelset(cx: &mut Cx<'_>, rec: &Record) -> Option<(Wheelset, Span)> {
             carrier: carrier.to_string(),
             wheels: u32::try_from(wheels?).ok()?,
             span: decl_span(rec),
+            field_spans,
         },
         carrier_span,
     ))
@@ -209,7 +211,7 @@ fn suspension(cx: &mut Cx<'_>, rec: &Record) -> Option<RawSuspension> {
         None => Some(None),
         Some(v) => curve(cx, v).map(Some),
     };
-    f.finish(cx);
+    let field_spans = f.finish(cx);
     let (k, c, km, cv) = (k?, c?, km?, cv?);
     let law = match (k, c, km, cv) {
         (k, None, None, Some((velocity, force))) => SuspensionLaw::DamperCurve {
@@ -278,13 +280,14 @@ fn suspension(cx: &mut Cx<'_>, rec: &Record) -> Option<RawSuspension> {
             count: u32::try_from(n?).ok()?,
             law,
             span: decl_span(rec),
+            field_spans,
         },
         upper_span,
         lower_span,
     })
 }
 
-fn contact(cx: &mut Cx<'_>, v: &Value) -> Option<Contact> {
+fn contact(cx: &mut Cx<'_>, v: &Value) -> Option<(Contact, FieldSpans)> {
     let c = match &v.kind {
         VKind::Call(c) if c.func == "hertz" || c.func == "linear_contact" => c,
         VKind::Error => return None,
@@ -322,13 +325,14 @@ fn contact(cx: &mut Cx<'_>, v: &Value) -> Option<Contact> {
             "-0.115",
             -0.115,
         );
-        Some(Contact::Hertz {
+        let c = Contact::Hertz {
             coefficient: g?,
             radius_exponent: e?,
-        })
+        };
+        Some((c, f.spans()))
     } else {
         let k = f.req_num(cx, "stiffness", Dim::STIFFNESS, Limit::Positive, "1.4 GN/m");
-        Some(Contact::Linear { stiffness: k? })
+        Some((Contact::Linear { stiffness: k? }, f.spans()))
     }
 }
 
@@ -342,7 +346,10 @@ pub(crate) fn vehicle(cx: &mut Cx<'_>, rec: &Record) -> Option<Vehicle> {
         radius_exponent: -0.115,
     });
     let mut ok = true;
+    // The vehicle's fields are its parts (by name) and `contact` with its arguments.
+    let mut field_spans = FieldSpans::new();
     for field in &rec.fields {
+        field_spans.insert(field.key.clone(), field.value.span);
         match &field.value.kind {
             VKind::Record(r) if r.kind == "body" => match body(cx, r) {
                 Some(b) => bodies.push(b),
@@ -357,7 +364,10 @@ pub(crate) fn vehicle(cx: &mut Cx<'_>, rec: &Record) -> Option<Vehicle> {
                 None => ok = false,
             },
             _ if field.key == "contact" => {
-                contact_law = contact(cx, &field.value);
+                contact_law = contact(cx, &field.value).map(|(c, spans)| {
+                    field_spans.nest("contact", &spans);
+                    c
+                });
                 ok &= contact_law.is_some();
             }
             VKind::Error => ok = false,
@@ -520,5 +530,6 @@ pub(crate) fn vehicle(cx: &mut Cx<'_>, rec: &Record) -> Option<Vehicle> {
         suspensions: raw_susp.into_iter().map(|r| r.s).collect(),
         contact: contact_law?,
         span: decl_span(rec),
+        field_spans,
     })
 }
