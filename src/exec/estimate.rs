@@ -129,9 +129,15 @@ fn fem_dofs(t: &ir::Track, seats: f64) -> f64 {
 }
 
 fn track_driver(t: &ir::Track, seats: f64) -> Driver {
-    let span = match (&t.stiffness, t.seats) {
-        (Some(s), _) => s.span,
-        _ => t.span,
+    // The finer of the two factors is the one to point at: an unusual mesh, else the seats.
+    let span = if t.mesh.elements_per_bay > 8 {
+        t.span_of("mesh.elements_per_bay")
+    } else {
+        match (&t.stiffness, t.seats) {
+            (Some(s), _) => s.span_of("seats"),
+            (None, Some(_)) => t.span_of("seats"),
+            (None, None) => t.span,
+        }
     };
     Driver {
         what: format!(
@@ -184,11 +190,15 @@ pub fn track(t: &ir::Track, benkelman_rows: Option<usize>) -> Estimate {
 fn distance(sc: &ir::Scenario, geometry_len: Option<f64>, region: f64) -> (f64, Span, String) {
     let speed = sc.speed.unwrap_or(1.0);
     match (sc.run_length, geometry_len) {
-        (Some(d), _) => (d, sc.span, "a shorter `run_length`".into()),
-        (None, Some(g)) => (g, sc.span, "a shorter geometry or a `run_length`".into()),
+        (Some(d), _) => (d, sc.span_of("run_length"), "a shorter `run_length`".into()),
+        (None, Some(g)) => (
+            g,
+            sc.span_of("geometry"),
+            "a shorter geometry or a `run_length`".into(),
+        ),
         (None, None) => (
             region + (SKIP_START_S + SKIP_END_S) * speed + 50.0,
-            sc.span,
+            sc.span_of("track"),
             "a shorter track".into(),
         ),
     }
@@ -231,15 +241,15 @@ pub fn geometry(label: &str, g: &ir::Geometry) -> Estimate {
         flops: n * (50.0 + 10.0 * n.max(2.0).log2()),
         driver: Driver {
             what: format!("{} geometry samples", grouped(n)),
-            span: g.span,
+            span: g.span_of("length"),
             advice: "a shorter `length` or a coarser `step` of the geometry".into(),
         },
         parallel: false,
     }
 }
 
-/// Seats of the long track a scenario's modal track covers.
-fn long_track_seats(sc: &ir::Scenario, t: &ir::Track, rows: Option<usize>) -> f64 {
+/// Seats of the long track a scenario's modal track covers, and the field that sets them.
+fn long_track_seats(sc: &ir::Scenario, t: &ir::Track, rows: Option<usize>) -> (f64, Span) {
     let a = spacing(t).max(0.05);
     let region_seats = seats_of(t, rows);
     let vehicle_len = sc.vehicle.as_ref().map_or(20.0, |v| {
@@ -247,18 +257,22 @@ fn long_track_seats(sc: &ir::Scenario, t: &ir::Track, rows: Option<usize>) -> f6
         let (lo, hi) = xs.fold((0.0f64, 0.0f64), |(l, h), x| (l.min(x), h.max(x)));
         hi - lo
     });
-    let (d, _, _) = distance(
+    let (d, span, _) = distance(
         sc,
         sc.geometry.as_ref().and_then(geometry_length),
         region_seats * a,
     );
     let covered = (d + vehicle_len + 2.0 * TRACK_MARGIN) / a;
-    covered.max(region_seats) + 1.0
+    if covered >= region_seats {
+        (covered + 1.0, span)
+    } else {
+        (region_seats + 1.0, track_driver(t, region_seats).span)
+    }
 }
 
 /// The modal track: condensation to one master per seat, dense eigenproblem.
 pub fn track_modes(label: &str, sc: &ir::Scenario, t: &ir::Track, rows: Option<usize>) -> Estimate {
-    let n = long_track_seats(sc, t, rows);
+    let (n, span) = long_track_seats(sc, t, rows);
     let nodes = n * t.mesh.elements_per_bay as f64 + 1.0;
     let modes = (sc.track_modes as f64).min(n);
     let dense = 8.0 * MODAL_DENSE_MATRICES * n * n;
@@ -277,7 +291,7 @@ pub fn track_modes(label: &str, sc: &ir::Scenario, t: &ir::Track, rows: Option<u
         flops: 12.0 * n * n * n + 100.0 * fem_dofs(t, n),
         driver: Driver {
             what,
-            span: sc.span,
+            span,
             advice: "a shorter `run_length` (the modal track covers the run), a shorter \
                      geometry, or fewer `seats`"
                 .into(),
@@ -293,7 +307,8 @@ pub fn simulate(label: &str, sc: &ir::Scenario, track_rows: Option<usize>) -> Es
         .track
         .as_ref()
         .map_or(0.0, |t| seats_of(t, track_rows) * spacing(t));
-    let (d, span, shorter) = distance(sc, sc.geometry.as_ref().and_then(geometry_length), region);
+    let (d, mut span, shorter) =
+        distance(sc, sc.geometry.as_ref().and_then(geometry_length), region);
     let quasi = sc.model == ir::Model::QuasiStatic;
     let dt = if quasi {
         0.1 / speed
@@ -327,6 +342,9 @@ pub fn simulate(label: &str, sc: &ir::Scenario, track_rows: Option<usize>) -> Es
         crate::report::format::trimmed(dt * 1e3, 4),
         grouped(samples)
     );
+    if sc.time_step.is_some_and(|t| t < DEFAULT_DT / 4.0) {
+        span = sc.span_of("time_step");
+    }
     let time_step_hint = if sc.time_step.is_some() {
         ", a larger `time_step`"
     } else {

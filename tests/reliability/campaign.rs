@@ -48,22 +48,83 @@ fn env_u64(name: &str, default: u64) -> u64 {
 }
 
 const NUMBERS: &[&str] = &[
-    "0", "-0", "1e300", "-1e300", "1e-300", "1e309", "NaN", "inf", "100000000", "4294967296",
-    "18446744073709551616", "0.0000001", "-1", "3.", ".5", "1e", "0x10", "99999999999999999999",
+    "0",
+    "-0",
+    "1e300",
+    "-1e300",
+    "1e-300",
+    "1e309",
+    "NaN",
+    "inf",
+    "100000000",
+    "4294967296",
+    "18446744073709551616",
+    "0.0000001",
+    "-1",
+    "3.",
+    ".5",
+    "1e",
+    "0x10",
+    "99999999999999999999",
 ];
 const UNITS: &[&str] = &[
-    "mm", "m", "km", "km/h", "kN", "N", "t", "kg", "Hz", "ms", "s", "%", "kN/mm", "N/mm^2",
-    "MN/m", "mm^2", "rad", "", "furlong",
+    "mm", "m", "km", "km/h", "kN", "N", "t", "kg", "Hz", "ms", "s", "%", "kN/mm", "N/mm^2", "MN/m",
+    "mm^2", "rad", "", "furlong",
 ];
 const TOKENS: &[&str] = &[
-    "{", "}", "(", ")", "[", "]", "=", ",", "..", ".", "\"", "//", "/*", "*/", "extends", "use",
-    "let", "scenario", "track", "study", "loop", "effect", "stdlib.", "+", "-", "*", "/", "^",
-    "\n", "\r", "\r\n", "\t", "\u{0}", "\u{1b}[2J", "\u{202e}", "é", "🚆",
+    "{",
+    "}",
+    "(",
+    ")",
+    "[",
+    "]",
+    "=",
+    ",",
+    "..",
+    ".",
+    "\"",
+    "//",
+    "/*",
+    "*/",
+    "extends",
+    "use",
+    "let",
+    "scenario",
+    "track",
+    "study",
+    "loop",
+    "effect",
+    "stdlib.",
+    "+",
+    "-",
+    "*",
+    "/",
+    "^",
+    "\n",
+    "\r",
+    "\r\n",
+    "\t",
+    "\u{0}",
+    "\u{1b}[2J",
+    "\u{202e}",
+    "é",
+    "🚆",
 ];
 const HOSTILE_PATHS: &[&str] = &[
-    "/dev/zero", "/dev/urandom", "/dev/null", "/proc/self/environ", "/bin/ls", "/", ".",
-    "does/not/exist.csv", "fifo", "folder", "big.csv", "../../shared/data/section4_inside.csv",
-    "", "\u{1b}]0;PWNED\u{7}",
+    "/dev/zero",
+    "/dev/urandom",
+    "/dev/null",
+    "/proc/self/environ",
+    "/bin/ls",
+    "/",
+    ".",
+    "does/not/exist.csv",
+    "fifo",
+    "folder",
+    "big.csv",
+    "../../shared/data/section4_inside.csv",
+    "",
+    "\u{1b}]0;PWNED\u{7}",
 ];
 
 /// One mutation of a scenario text, keeping most of it so the resolver gets deep.
@@ -75,13 +136,23 @@ fn mutate_source(text: &str, rng: &mut Rng) -> String {
         let k = rng.below(n);
         s = match rng.below(9) {
             // A number replaced by an extreme one.
-            0 => replace_nth(&s, rng, |c| c.is_ascii_digit(), |r| r.pick(NUMBERS).to_string()),
+            0 => replace_nth(
+                &s,
+                rng,
+                |c| c.is_ascii_digit(),
+                |r| r.pick(NUMBERS).to_string(),
+            ),
             // A unit replaced by another.
             1 => {
                 let u = rng.pick(UNITS).to_string();
                 replace_word_after_number(&s, rng, &u)
             }
-            2 => lines.iter().enumerate().filter(|(i, _)| *i != k).map(|(_, l)| *l).collect(),
+            2 => lines
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| *i != k)
+                .map(|(_, l)| *l)
+                .collect(),
             3 => lines
                 .iter()
                 .enumerate()
@@ -175,18 +246,35 @@ fn replace_string_literal(s: &str, rng: &mut Rng) -> String {
 fn mutate_data(bytes: &[u8], rng: &mut Rng) -> Vec<u8> {
     let text = String::from_utf8_lossy(bytes).into_owned();
     match rng.below(4) {
-        0 => replace_nth(&text, rng, |c| c.is_ascii_digit(), |r| r.pick(NUMBERS).to_string())
-            .into_bytes(),
+        0 => replace_nth(
+            &text,
+            rng,
+            |c| c.is_ascii_digit(),
+            |r| r.pick(NUMBERS).to_string(),
+        )
+        .into_bytes(),
         1 => text
             .lines()
-            .map(|l| if l.contains(',') { l.replace(|c: char| c.is_ascii_digit(), "0") } else { l.to_string() })
+            .map(|l| {
+                if l.contains(',') {
+                    l.replace(|c: char| c.is_ascii_digit(), "0")
+                } else {
+                    l.to_string()
+                }
+            })
             .collect::<Vec<_>>()
             .join(if rng.below(2) == 0 { "\n" } else { "\r" })
             .into_bytes(),
         2 => {
             let mut b = bytes.to_vec();
             let at = rng.below(b.len() + 1);
-            let junk: &[&[u8]] = &[b"\x1b[2J\x1b]0;PWNED\x07", b"\0\0\0", b"\xff\xfe", b",,,,", b"\r\n"];
+            let junk: &[&[u8]] = &[
+                b"\x1b[2J\x1b]0;PWNED\x07",
+                b"\0\0\0",
+                b"\xff\xfe",
+                b",,,,",
+                b"\r\n",
+            ];
             b.splice(at..at, rng.pick(junk).iter().copied());
             b
         }
@@ -304,7 +392,8 @@ fn all_readers(name: &str, bytes: &[u8]) {
             let h = miette::GraphicalReportHandler::new_themed(
                 miette::GraphicalTheme::unicode_nocolor(),
             );
-            h.render_report(&mut out, p).expect("data diagnostic renders");
+            h.render_report(&mut out, p)
+                .expect("data diagnostic renders");
         }
     };
     let results = [
@@ -354,13 +443,17 @@ fn check_binary(path: &Path, limit: Duration) -> Result<(), String> {
         if let Some(status) = child.try_wait().map_err(|e| e.to_string())? {
             return match status.code() {
                 Some(0) | Some(1) => Ok(()),
-                other => Err(format!("`dvti check` ended with {other:?} (abort or signal)")),
+                other => Err(format!(
+                    "`dvti check` ended with {other:?} (abort or signal)"
+                )),
             };
         }
         if t0.elapsed() > limit {
             let _ = child.kill();
             let _ = child.wait();
-            return Err(format!("`dvti check` did not finish within {limit:?} (hang)"));
+            return Err(format!(
+                "`dvti check` did not finish within {limit:?} (hang)"
+            ));
         }
         std::thread::sleep(Duration::from_millis(5));
     }
@@ -393,7 +486,9 @@ fn campaign_over_mutated_inputs() {
             let scen = dir.join("section4_calibration.dvti");
             let r = r.and_then(|_| {
                 let text = std::fs::read_to_string(&scen).unwrap();
-                guarded("check with mutated data", limit, move || check_in_process(&scen, &text))
+                guarded("check with mutated data", limit, move || {
+                    check_in_process(&scen, &text)
+                })
             });
             std::fs::write(&data_path, &bytes).unwrap();
             r.map_err(|e| (e, name, mutated))
