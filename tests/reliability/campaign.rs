@@ -326,9 +326,7 @@ impl Corpus {
             }
         }
         data.sort();
-        for sub in ["data"] {
-            copy_dir(&repo.join("scenarios").join(sub), &scen.join(sub));
-        }
+        copy_dir(&repo.join("scenarios/data"), &scen.join("data"));
         for (p, text) in &sources {
             if p.parent().is_some_and(|d| d.ends_with("scenarios")) {
                 std::fs::write(scen.join(p.file_name().unwrap()), text).unwrap();
