@@ -17,14 +17,16 @@
 //!    inline SVG, CSV, JSON, manifest), written to a temporary folder and renamed at the end.
 //!
 //! Around the pipeline: [`units`] (dimensions and quantities), [`diag`] (miette diagnostics),
-//! [`data`] (readers for the field's file formats), [`analytic`] (closed-form track formulas)
-//! and [`cli`] (the `dvti` binary; the only place diagnostics are rendered).
+//! [`data`] (readers for the field's file formats), [`input`] (the one safe way every input
+//! file is opened), [`analytic`] (closed-form track formulas) and [`cli`] (the `dvti` binary;
+//! the only place diagnostics are rendered).
 
 pub mod analytic;
 pub mod cli;
 pub mod data;
 pub mod diag;
 pub mod exec;
+pub mod input;
 pub mod ir;
 pub mod plan;
 pub mod report;

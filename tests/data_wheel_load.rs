@@ -19,10 +19,10 @@ fn series(rows: usize, dt: f64) -> String {
 
 #[test]
 fn reads_the_filtered_or_the_raw_column() {
-    let text = series(40, 1e-4);
+    let text = series(80, 1e-4);
     let f = parse_wheel_load("w.csv", text.as_bytes(), "ws1.right", true).unwrap();
     assert_eq!(f.column, "ws1.right_kn");
-    assert_eq!(f.load_n.len(), 40);
+    assert_eq!(f.load_n.len(), 80);
     // Reference: 1/dt = 10 kHz, exact to the 1 µs printing of t_s.
     assert!(
         (f.sample_rate_hz - 1e4).abs() < 1e-6,
@@ -38,7 +38,7 @@ fn reads_the_filtered_or_the_raw_column() {
 #[test]
 fn a_single_load_column_may_be_called_wheel_load_kn() {
     let mut s = String::from("t_s,wheel_load_kn\n");
-    for i in 0..20 {
+    for i in 0..64 {
         s.push_str(&format!("{:.4},{}\n", i as f64 * 0.002, 100 + i));
     }
     let f = parse_wheel_load("m.csv", s.as_bytes(), "any", true).unwrap();

@@ -88,6 +88,7 @@ fn wagon_geometry(path: &Path, channel: &str, chord: (f64, f64), band: Band) -> 
             file: DataFile {
                 written: "wagon.csv".into(),
                 path: path.to_path_buf(),
+                from_root: "wagon.csv".into(),
                 span: Span::default(),
             },
             channel: channel.into(),
@@ -322,6 +323,7 @@ fn excitation_export_round_trip() {
         kind: GeometryKind::Excitation {
             file: DataFile {
                 written: name.clone(),
+                from_root: name.clone(),
                 path,
                 span: Span::default(),
             },

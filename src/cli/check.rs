@@ -1,6 +1,7 @@
 //! `dvti check FILE…`: parse, resolve and type-check; print every diagnostic.
 
 use crate::diag::render_terminal;
+use crate::diag::text::escape_line;
 use crate::resolve::check_files;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -41,7 +42,7 @@ pub fn run(args: &[PathBuf]) -> ExitCode {
         } else {
             parts.join(", ")
         };
-        println!("{}: {what}", m.file);
+        println!("{}: {what}", escape_line(&m.file));
     }
     let errors = checked.diagnostics.iter().filter(|d| d.is_error()).count();
     let warnings = checked.diagnostics.len() - errors;

@@ -1,13 +1,15 @@
 //! `dvti explain FILE`: print the compiled stage graph of every scenario and study in a file.
 
 use crate::diag::render_terminal;
+use crate::diag::text::{escape_line, escape_text};
 use crate::plan::{plan_scenario, plan_study};
 use crate::resolve::check_files;
 use std::io::IsTerminal;
 use std::path::Path;
 use std::process::ExitCode;
 
-/// Runs `dvti explain`: stages, their inputs and content hashes, to stdout.
+/// Runs `dvti explain`: stages, their inputs and content hashes, to stdout (file names the
+/// scenario wrote are escaped like every other input text).
 pub fn run(file: &Path) -> ExitCode {
     let checked = check_files(&[file]);
     let color = std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none();
@@ -23,18 +25,18 @@ pub fn run(file: &Path) -> ExitCode {
     if module.scenarios.is_empty() && module.studies.is_empty() && module.loops.is_empty() {
         eprintln!(
             "dvti explain: {} declares no scenario, study or loop",
-            module.file
+            escape_line(&module.file)
         );
         return ExitCode::FAILURE;
     }
     for sc in &module.scenarios {
-        print!("{}", plan_scenario(sc).explain());
+        print!("{}", escape_text(&plan_scenario(sc).explain()));
     }
     for st in &module.studies {
-        print!("{}", plan_study(st).explain());
+        print!("{}", escape_text(&plan_study(st).explain()));
     }
     for l in &module.loops {
-        print!("{}", explain_loop(l));
+        print!("{}", escape_text(&explain_loop(l)));
     }
     ExitCode::SUCCESS
 }

@@ -1,6 +1,8 @@
 //! `dvti fmt [--check] FILE…`: the canonical formatter (see `syntax::fmt`).
 
+use crate::diag::text::path_line;
 use crate::diag::{render_terminal, Diagnostic, SourceMap};
+use crate::input::InputKind;
 use crate::syntax::{fmt::format_module, parse};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -27,9 +29,10 @@ pub fn format_text(name: &str, text: &str) -> Result<String, Box<Diagnostic>> {
 }
 
 fn format_file(path: &Path, check: bool) -> Result<Outcome, String> {
-    let bytes = std::fs::read(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    let bytes = crate::input::read(path, InputKind::SCENARIO)
+        .map_err(|e| format!("{} {}", path_line(path), e.predicate(InputKind::SCENARIO)))?;
     let text =
-        String::from_utf8(bytes).map_err(|_| format!("{}: not valid UTF-8", path.display()))?;
+        String::from_utf8(bytes).map_err(|_| format!("{}: not valid UTF-8", path_line(path)))?;
     let name = path.to_string_lossy().replace('\\', "/");
     let formatted = format_text(&name, &text).map_err(|d| {
         let color = std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none();
@@ -45,7 +48,7 @@ fn format_file(path: &Path, check: bool) -> Result<Outcome, String> {
             .and_then(|_| std::fs::rename(&tmp, path))
             .map_err(|e| {
                 let _ = std::fs::remove_file(&tmp);
-                format!("{}: cannot write: {e}", path.display())
+                format!("{}: cannot write: {e}", path_line(path))
             })?;
     }
     Ok(Outcome::Changed)
@@ -64,12 +67,12 @@ pub fn run(args: &[PathBuf], check: bool) -> ExitCode {
                 if check {
                     println!(
                         "{}: not formatted (run `dvti fmt {}`)",
-                        p.display(),
-                        p.display()
+                        path_line(p),
+                        path_line(p)
                     );
                     failed = true;
                 } else {
-                    println!("formatted {}", p.display());
+                    println!("formatted {}", path_line(p));
                 }
             }
             Err(msg) => {

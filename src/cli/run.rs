@@ -2,8 +2,10 @@
 //! the report bundle.
 
 use crate::diag::render_terminal;
+use crate::diag::text::{escape_line, escape_text, path_line};
 use crate::exec::bundle::build_bundle;
 use crate::exec::ExecError;
+use crate::input::InputKind;
 use crate::report::write_bundle;
 use crate::resolve::check_files;
 use miette::{GraphicalReportHandler, GraphicalTheme};
@@ -35,7 +37,7 @@ pub fn render_exec_error(e: ExecError, sources: &crate::diag::SourceMap, color: 
             }
             out
         }
-        ExecError::Io(m) => format!("error: {m}\n"),
+        ExecError::Io(m) => format!("error: {}\n", escape_text(&m)),
     }
 }
 
@@ -78,18 +80,29 @@ pub fn run(file: &Path, out: Option<&Path>, mode: Mode) -> ExitCode {
     if mode == Mode::Loop && module.loops.is_empty() {
         eprintln!(
             "{cmd}: {} declares no `loop` block (write `loop name {{ model = …, candidates = effects }}`)",
-            module.file
+            escape_line(&module.file)
         );
         return ExitCode::FAILURE;
     }
     if module.scenarios.is_empty() && module.studies.is_empty() && module.loops.is_empty() {
-        eprintln!("{cmd}: {} declares no scenario, study or loop", module.file);
+        eprintln!(
+            "{cmd}: {} declares no scenario, study or loop",
+            escape_line(&module.file)
+        );
         return ExitCode::FAILURE;
     }
-    let text = match std::fs::read_to_string(file) {
-        Ok(t) => t,
+    let text = match crate::input::read(file, InputKind::SCENARIO).map(String::from_utf8) {
+        Ok(Ok(t)) => t,
+        Ok(Err(_)) => {
+            eprintln!("{cmd}: {} is not valid UTF-8", path_line(file));
+            return ExitCode::FAILURE;
+        }
         Err(e) => {
-            eprintln!("{cmd}: cannot read {}: {e}", file.display());
+            eprintln!(
+                "{cmd}: {} {}",
+                path_line(file),
+                e.predicate(InputKind::SCENARIO)
+            );
             return ExitCode::FAILURE;
         }
     };
@@ -104,11 +117,14 @@ pub fn run(file: &Path, out: Option<&Path>, mode: Mode) -> ExitCode {
     let out = out.map_or_else(|| default_out(file), Path::to_path_buf);
     match write_bundle(&bundle, &out) {
         Ok(path) => {
-            println!("{cmd}: bundle written to {}", path.display());
+            println!("{cmd}: bundle written to {}", path_line(&path));
             ExitCode::SUCCESS
         }
         Err(e) => {
-            eprintln!("{cmd}: cannot write the bundle: {e}");
+            eprintln!(
+                "{cmd}: cannot write the bundle: {}",
+                escape_text(&e.to_string())
+            );
             ExitCode::FAILURE
         }
     }

@@ -19,7 +19,7 @@ use serde::Serialize;
 
 use super::error::{DataError, DataErrorKind, Problems};
 use super::source::{is_blank, is_comment, split_fields, Field, SourceText};
-use super::values::{closest, integer, number};
+use super::values::{closest, integer, number, shorten};
 
 /// One deflection reading: seat `measured_seat` read while the wheel stood on `loaded_seat`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -156,7 +156,7 @@ impl BenkelmanData {
 
 /// Reads a deflection-line file from disk.
 pub fn read_benkelman(path: &Path) -> Result<BenkelmanData, DataError> {
-    parse_benkelman_source(SourceText::read(path)?)
+    parse_benkelman_source(SourceText::read(path, "a Benkelman CSV")?)
 }
 
 /// Parses deflection-line bytes; `name` is shown in diagnostics.
@@ -207,7 +207,7 @@ fn header_columns(
                 problems.push(src.error(
                     DataErrorKind::UnexpectedColumn,
                     f.span(),
-                    format!("unexpected column `{}` in the header", f.text),
+                    format!("unexpected column `{}` in the header", shorten(f.text)),
                     "unknown column",
                     Some(help),
                 ));

@@ -2,14 +2,11 @@
 //! a help line, rendered by miette like every other dvti diagnostic.
 
 use std::fmt;
-use std::sync::Arc;
 
-use miette::{
-    Diagnostic, LabeledSpan, MietteError, MietteSpanContents, Severity, SourceCode, SourceSpan,
-    SpanContents,
-};
+use miette::{Diagnostic, LabeledSpan, Severity, SourceCode, SourceSpan};
 
 use super::source::SourceText;
+use crate::diag::text::{escape_line, escape_text, SafeSource};
 
 /// What went wrong, for callers and tests that branch on it. The diagnostic code is
 /// `dvti::data::<name>` with the variant's snake-case name.
@@ -17,6 +14,12 @@ use super::source::SourceText;
 pub enum DataErrorKind {
     /// The file could not be read.
     Io,
+    /// The path names a folder, a device, a pipe or a socket, not a regular file.
+    NotAFile,
+    /// The file is larger than a data file may be ([`crate::input::MAX_DATA_BYTES`]).
+    TooLarge,
+    /// The file holds binary content (an executable, an archive, NUL bytes), not text.
+    Binary,
     /// The file holds no data (only comments or blank lines, or nothing at all).
     Empty,
     /// A required column is absent from the header.
@@ -56,6 +59,9 @@ impl DataErrorKind {
     pub fn name(self) -> &'static str {
         match self {
             Self::Io => "io",
+            Self::NotAFile => "not_a_file",
+            Self::TooLarge => "too_large",
+            Self::Binary => "binary",
             Self::Empty => "empty",
             Self::MissingColumn => "missing_column",
             Self::UnexpectedColumn => "unexpected_column",
@@ -91,7 +97,8 @@ struct Inner {
     message: String,
     label: String,
     help: Option<String>,
-    source: Option<CharColumnSource>,
+    /// The decoded file, escaped for display; `span` is in its display offsets.
+    source: Option<SafeSource>,
     span: Option<SourceSpan>,
     related: Vec<DataError>,
 }
@@ -107,6 +114,7 @@ impl DataError {
         label: String,
         help: Option<String>,
     ) -> Self {
+        let source = src.safe_source();
         Self(Box::new(Inner {
             kind,
             file: src.name().to_owned(),
@@ -114,11 +122,8 @@ impl DataError {
             message,
             label,
             help,
-            source: Some(CharColumnSource {
-                name: src.name().to_owned(),
-                text: src.shared_text(),
-            }),
-            span: Some(SourceSpan::new(span.0.into(), span.1)),
+            span: Some(source.span(span.0, span.1)),
+            source: Some(source),
             related: Vec::new(),
         }))
     }
@@ -186,11 +191,11 @@ impl DataError {
 
 impl fmt::Display for DataError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let file = escape_line(&self.0.file);
+        let message = escape_text(&self.0.message);
         match self.0.location {
-            Some((line, column)) => {
-                write!(f, "{}:{line}:{column}: {}", self.0.file, self.0.message)
-            }
-            None => write!(f, "{}: {}", self.0.file, self.0.message),
+            Some((line, column)) => write!(f, "{file}:{line}:{column}: {message}"),
+            None => write!(f, "{file}: {message}"),
         }
     }
 }
@@ -210,7 +215,7 @@ impl Diagnostic for DataError {
         self.0
             .help
             .as_ref()
-            .map(|h| Box::new(h) as Box<dyn fmt::Display + 'a>)
+            .map(|h| Box::new(escape_text(h)) as Box<dyn fmt::Display + 'a>)
     }
 
     fn source_code(&self) -> Option<&dyn SourceCode> {
@@ -219,7 +224,7 @@ impl Diagnostic for DataError {
 
     fn labels(&self) -> Option<Box<dyn Iterator<Item = LabeledSpan> + '_>> {
         let span = self.0.span?;
-        let label = (!self.0.label.is_empty()).then(|| self.0.label.clone());
+        let label = (!self.0.label.is_empty()).then(|| escape_text(&self.0.label).into_owned());
         Some(Box::new(std::iter::once(
             LabeledSpan::new_primary_with_span(label, span),
         )))
@@ -233,45 +238,6 @@ impl Diagnostic for DataError {
                 self.0.related.iter().map(|e| e as &dyn Diagnostic),
             ))
         }
-    }
-}
-
-/// A named source whose reported column counts characters, like the `file:line:column` in
-/// the message (miette's own byte count would disagree after a `ö`).
-#[derive(Debug, Clone)]
-struct CharColumnSource {
-    name: String,
-    text: Arc<str>,
-}
-
-impl SourceCode for CharColumnSource {
-    fn read_span<'a>(
-        &'a self,
-        span: &SourceSpan,
-        context_lines_before: usize,
-        context_lines_after: usize,
-    ) -> Result<Box<dyn SpanContents<'a> + 'a>, MietteError> {
-        let inner =
-            self.text
-                .as_bytes()
-                .read_span(span, context_lines_before, context_lines_after)?;
-        let column = if context_lines_before == 0 {
-            let start = span.offset().min(self.text.len());
-            let line_start = self.text[..start].rfind(['\n', '\r']).map_or(0, |i| i + 1);
-            self.text
-                .get(line_start..start)
-                .map_or(inner.column(), |s| s.chars().count())
-        } else {
-            inner.column()
-        };
-        Ok(Box::new(MietteSpanContents::new_named(
-            self.name.clone(),
-            inner.data(),
-            *inner.span(),
-            inner.line(),
-            column,
-            inner.line_count(),
-        )))
     }
 }
 

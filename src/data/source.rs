@@ -6,9 +6,11 @@
 //! keeps the offsets that diagnostics point into, so a span always refers to the decoded text
 //! miette shows.
 
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use super::error::{DataError, DataErrorKind};
+use crate::diag::text::{Columns, DisplayText, SafeSource};
+use crate::input::{InputError, InputKind};
 
 /// The text encoding a file was decoded from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -60,6 +62,8 @@ pub struct SourceText {
     text: Arc<str>,
     encoding: Encoding,
     line_starts: Vec<usize>,
+    /// The text escaped for display, made when the first diagnostic quotes the file.
+    display: OnceLock<Arc<DisplayText>>,
 }
 
 const WINDOWS_1252_HIGH: [char; 32] = [
@@ -144,20 +148,19 @@ impl SourceText {
             text: Arc::from(text),
             encoding,
             line_starts,
+            display: OnceLock::new(),
         }
     }
 
-    /// Reads and decodes a file; an I/O failure becomes a [`DataError`] naming the path.
-    pub fn read(path: &std::path::Path) -> Result<Self, DataError> {
+    /// Reads and decodes the file that should be `what` ("a Benkelman CSV") through
+    /// [`crate::input::read`]: a missing, non-regular, oversized or binary file becomes a
+    /// [`DataError`] naming the path, and no byte of a binary file is quoted.
+    pub fn read(path: &std::path::Path, what: &'static str) -> Result<Self, DataError> {
         let name = path.display().to_string();
-        match std::fs::read(path) {
+        let kind = InputKind::data(what);
+        match crate::input::read(path, kind) {
             Ok(bytes) => Ok(Self::from_bytes(name, &bytes)),
-            Err(e) => Err(DataError::without_location(
-                DataErrorKind::Io,
-                name,
-                format!("cannot read the file: {e}"),
-                Some("check the path; relative paths are taken from the scenario file".into()),
-            )),
+            Err(e) => Err(input_error(name, &e, kind)),
         }
     }
 
@@ -174,6 +177,20 @@ impl SourceText {
     /// The shared decoded text (cheap to clone into diagnostics).
     pub fn shared_text(&self) -> Arc<str> {
         Arc::clone(&self.text)
+    }
+
+    /// The file as a miette source: escaped for display, columns counted in characters of
+    /// the decoded text (as in the `file:line:column` messages).
+    pub fn safe_source(&self) -> SafeSource {
+        let display = self
+            .display
+            .get_or_init(|| Arc::new(DisplayText::new(&self.text)));
+        SafeSource::new(
+            &self.name,
+            Arc::clone(&self.text),
+            Arc::clone(display),
+            Columns::Chars,
+        )
     }
 
     /// The encoding the bytes were decoded from.
@@ -255,6 +272,28 @@ impl SourceText {
             help,
         )
     }
+}
+
+/// The reader's error for a file that could not be read as `kind`.
+pub fn input_error(name: String, e: &InputError, kind: InputKind) -> DataError {
+    let kind_of = match e {
+        InputError::NotFound | InputError::Io(_) => DataErrorKind::Io,
+        InputError::NotRegular(_) => DataErrorKind::NotAFile,
+        InputError::TooLarge { .. } => DataErrorKind::TooLarge,
+        InputError::Binary(_) => DataErrorKind::Binary,
+    };
+    let help = match e {
+        InputError::NotFound => {
+            Some("check the path; relative paths are taken from the scenario file".into())
+        }
+        _ => e.help(kind),
+    };
+    let message = match e {
+        InputError::NotFound => "cannot read the file: it does not exist".to_owned(),
+        InputError::Io(io) => format!("cannot read the file: {io}"),
+        _ => format!("the file {}", e.predicate(kind)),
+    };
+    DataError::without_location(kind_of, name, message, help)
 }
 
 /// Splits `line` at `sep`, trimming blanks around each field. A field that starts with `"` runs

@@ -138,7 +138,7 @@ pub struct StrainMeasurement {
 
 /// Reads a strain record from disk.
 pub fn read_strain_record(path: &Path) -> Result<StrainRecord, DataError> {
-    parse_record_source(SourceText::read(path)?)
+    parse_record_source(SourceText::read(path, "a strain record")?)
 }
 
 /// Parses strain-record bytes; `name` is shown in diagnostics.
@@ -148,7 +148,7 @@ pub fn parse_strain_record(name: &str, bytes: &[u8]) -> Result<StrainRecord, Dat
 
 /// Reads an allocation file from disk.
 pub fn read_allocation(path: &Path) -> Result<AllocationTable, DataError> {
-    parse_allocation_source(SourceText::read(path)?)
+    parse_allocation_source(SourceText::read(path, "a strain-gauge allocation")?)
 }
 
 /// Parses allocation bytes; `name` is shown in diagnostics.

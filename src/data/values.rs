@@ -35,17 +35,17 @@ pub fn parse_number(s: &str) -> Result<f64, (String, Option<String>)> {
                 return Ok(v);
             }
             return Err((
-                format!("`{s}` is too large to be a measured value"),
+                format!("`{}` is too large to be a measured value", shorten(s)),
                 Some("check the exponent".into()),
             ));
         }
     }
     if looks_like_decimal_comma(s) {
         return Err((
-            format!("`{s}` uses a decimal comma"),
+            format!("`{}` uses a decimal comma", shorten(s)),
             Some(format!(
                 "the decimal separator is `.`: write `{}`",
-                s.replace(',', ".")
+                shorten(&s.replace(',', "."))
             )),
         ));
     }
@@ -68,7 +68,7 @@ pub fn parse_integer(s: &str) -> Result<i64, (String, Option<String>)> {
     }
     if let Ok(v) = parse_number(s) {
         return Err((
-            format!("`{s}` is not a whole number (read as {v})"),
+            format!("`{}` is not a whole number (read as {v})", shorten(s)),
             Some("seat numbers and counts are whole numbers, e.g. `12`".into()),
         ));
     }
@@ -78,15 +78,10 @@ pub fn parse_integer(s: &str) -> Result<i64, (String, Option<String>)> {
     ))
 }
 
-/// Shortens a long field for a message (whole characters only).
+/// A field as a message quotes it: at most 40 characters, escaped, `…` when cut
+/// ([`crate::diag::text::excerpt`]).
 pub fn shorten(s: &str) -> String {
-    const MAX: usize = 40;
-    if s.chars().count() <= MAX {
-        s.to_owned()
-    } else {
-        let head: String = s.chars().take(MAX).collect();
-        format!("{head}…")
-    }
+    crate::diag::text::excerpt(s)
 }
 
 /// A finite number from `field`, or a diagnostic naming the column.
@@ -96,7 +91,7 @@ pub fn number(src: &SourceText, field: &Field<'_>, column: &str) -> Result<f64, 
         src.error(
             kind,
             field.span(),
-            format!("{msg} in column `{column}`"),
+            format!("{msg} in column `{}`", shorten(column)),
             "expected a number",
             help,
         )
@@ -109,7 +104,7 @@ pub fn integer(src: &SourceText, field: &Field<'_>, column: &str) -> Result<i64,
         src.error(
             DataErrorKind::NotAnInteger,
             field.span(),
-            format!("{msg} in column `{column}`"),
+            format!("{msg} in column `{}`", shorten(column)),
             "expected a whole number",
             help,
         )

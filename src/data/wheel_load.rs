@@ -9,6 +9,7 @@
 
 use std::path::Path;
 
+use dvti_loop::effects::dynamic::{too_few_wheel_load_samples, MIN_WHEEL_LOAD_SAMPLES};
 use serde::Serialize;
 
 use super::error::{DataError, DataErrorKind, Problems};
@@ -34,7 +35,7 @@ pub fn read_wheel_load(
     wheel: &str,
     filtered: bool,
 ) -> Result<WheelLoadData, DataError> {
-    parse(SourceText::read(path)?, wheel, filtered)
+    parse(SourceText::read(path, "a wheel-load CSV")?, wheel, filtered)
 }
 
 /// Parses bytes; `name` is shown in diagnostics.
@@ -120,14 +121,11 @@ fn parse(src: SourceText, wheel: &str, filtered: bool) -> Result<WheelLoadData, 
             DataError::without_location(DataErrorKind::Empty, src.name(), "bad rows", None)
         }));
     }
-    if t.len() < 16 {
+    if t.len() < MIN_WHEEL_LOAD_SAMPLES {
         return Err(DataError::without_location(
             DataErrorKind::Empty,
             src.name(),
-            format!(
-                "the wheel-load series has {} samples; the loop needs at least 16",
-                t.len()
-            ),
+            too_few_wheel_load_samples(t.len()),
             Some("add one row per sample: the time in s, then the loads in kN".into()),
         ));
     }

@@ -8,12 +8,19 @@
 //!
 //! Labels that point into a different file than the primary one are shown as a related
 //! diagnostic of their own (miette draws one source per diagnostic).
+//!
+//! Whatever a diagnostic quotes of its input — the source snippet, the file name, the message,
+//! labels and help — is escaped when it is rendered ([`text`]), so no byte of an input file
+//! can act on the terminal.
+
+pub mod text;
 
 use crate::syntax::{FileId, Span};
-use miette::{GraphicalReportHandler, GraphicalTheme, LabeledSpan, NamedSource, SourceSpan};
+use miette::{GraphicalReportHandler, GraphicalTheme, LabeledSpan};
 use std::fmt;
 use std::path::PathBuf;
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
+use text::{escape_text, Columns, DisplayText, SafeSource};
 
 /// How bad a diagnostic is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -46,7 +53,7 @@ pub struct Diagnostic {
     pub labels: Vec<Label>,
     /// A hint that says how to fix it.
     pub help: Option<String>,
-    source: Option<NamedSource<Arc<str>>>,
+    source: Option<SafeSource>,
     related: Vec<Diagnostic>,
 }
 
@@ -128,7 +135,7 @@ impl Diagnostic {
 
 impl fmt::Display for Diagnostic {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.message)
+        f.write_str(&escape_text(&self.message))
     }
 }
 
@@ -149,7 +156,7 @@ impl miette::Diagnostic for Diagnostic {
     fn help<'a>(&'a self) -> Option<Box<dyn fmt::Display + 'a>> {
         self.help
             .as_ref()
-            .map(|h| Box::new(h) as Box<dyn fmt::Display>)
+            .map(|h| Box::new(escape_text(h)) as Box<dyn fmt::Display>)
     }
 
     fn source_code(&self) -> Option<&dyn miette::SourceCode> {
@@ -157,7 +164,7 @@ impl miette::Diagnostic for Diagnostic {
     }
 
     fn labels(&self) -> Option<Box<dyn Iterator<Item = LabeledSpan> + '_>> {
-        self.source.as_ref()?;
+        let source = self.source.as_ref()?;
         let file = self.labels.first()?.span.file;
         let it = self
             .labels
@@ -165,11 +172,11 @@ impl miette::Diagnostic for Diagnostic {
             .enumerate()
             .filter(move |(_, l)| l.span.file == file)
             .map(|(k, l)| {
-                let span = SourceSpan::new(l.span.start.into(), l.span.len());
+                let span = source.span(l.span.start, l.span.len());
                 let text = if l.message.is_empty() {
                     None
                 } else {
-                    Some(l.message.clone())
+                    Some(escape_text(&l.message).into_owned())
                 };
                 if k == 0 {
                     LabeledSpan::new_primary_with_span(text, span)
@@ -211,6 +218,23 @@ pub struct SourceFile {
     pub path: Option<PathBuf>,
     /// Its text.
     pub text: Arc<str>,
+    /// Its text escaped for display, made when a diagnostic first shows it.
+    display: OnceLock<Arc<DisplayText>>,
+}
+
+impl SourceFile {
+    /// The file as a miette source: escaped text, original line and column numbers.
+    fn safe_source(&self) -> SafeSource {
+        let display = self
+            .display
+            .get_or_init(|| Arc::new(DisplayText::new(&self.text)));
+        SafeSource::new(
+            &self.name,
+            self.text.clone(),
+            Arc::clone(display),
+            Columns::Bytes,
+        )
+    }
 }
 
 /// Every file loaded during one check, indexed by [`FileId`].
@@ -225,12 +249,15 @@ impl SourceMap {
         SourceMap::default()
     }
 
-    /// Adds a file and returns its id.
+    /// Adds a file and returns its id. A lone `\r` (an old Mac line end) is stored as `\n`,
+    /// as the parser reads it: the same length, so every span stays valid, and line numbers
+    /// count it.
     pub fn add(&mut self, name: impl Into<String>, path: Option<PathBuf>, text: &str) -> FileId {
         self.files.push(SourceFile {
             name: name.into(),
             path,
-            text: Arc::from(text),
+            text: Arc::from(crate::syntax::normalize_line_ends(text).as_ref()),
+            display: OnceLock::new(),
         });
         FileId(u32::try_from(self.files.len() - 1).unwrap_or(u32::MAX))
     }
@@ -270,7 +297,7 @@ impl SourceMap {
             return d;
         };
         if let Some(f) = self.get(primary) {
-            d.source = Some(NamedSource::new(f.name.clone(), f.text.clone()));
+            d.source = Some(f.safe_source());
         }
         let mut others: Vec<Label> = Vec::new();
         d.labels.retain(|l| {

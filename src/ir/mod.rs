@@ -27,7 +27,9 @@ use std::path::PathBuf;
 /// Everything declared in one checked file (imports not repeated).
 #[derive(Debug, Clone, PartialEq, Serialize, Default)]
 pub struct Module {
-    /// The file's name as shown in diagnostics.
+    /// The file's name as shown in diagnostics. Serialised as the bare file name: the path it
+    /// was given by depends on the working directory, and the IR must not.
+    #[serde(serialize_with = "file_name_only")]
     pub file: String,
     /// `rail` blocks.
     pub rails: Vec<Rail>,
@@ -76,15 +78,23 @@ pub struct DataFile {
     /// The path exactly as written in the scenario.
     pub written: String,
     /// The path to open: `written` joined to the directory of the file that wrote it
-    /// (relative to the working directory when that file was given as a relative path).
-    #[serde(serialize_with = "path_as_str")]
+    /// (relative to the working directory when that file was given as a relative path, so
+    /// not serialised).
+    #[serde(skip)]
     pub path: PathBuf,
+    /// The file relative to the directory of the checked (root) file, `/`-separated: what the
+    /// IR records, the same from whatever directory dvti is run.
+    #[serde(rename = "path")]
+    pub from_root: String,
     /// The string literal.
     #[serde(skip)]
     pub span: Span,
 }
 
-/// Serialises a path with `/` separators, so outputs do not depend on the platform.
-pub(crate) fn path_as_str<S: Serializer>(p: &std::path::Path, s: S) -> Result<S::Ok, S::Error> {
-    s.serialize_str(&p.to_string_lossy().replace('\\', "/"))
+/// Serialises a file path as its last component (`scenarios/a.dvti` → `a.dvti`).
+fn file_name_only<S: Serializer>(file: &str, s: S) -> Result<S::Ok, S::Error> {
+    let name = std::path::Path::new(file)
+        .file_name()
+        .map_or_else(|| file.into(), |n| n.to_string_lossy());
+    s.serialize_str(&name)
 }

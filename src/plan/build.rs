@@ -2,15 +2,17 @@
 
 use super::hash::StageHasher;
 use super::{Plan, Stage, StageId, StageKind};
+use crate::input::InputKind;
 use crate::ir;
-use crate::report::sha256_hex;
 
-/// Hash of a data file's bytes, or of the read error (so a missing file still plans; the
-/// stage that reads it reports the error with its span).
+/// Hash of a data file's bytes, streamed under the rules every input file is read by, or of
+/// the reason it cannot be read (so a bad file still plans; the stage that reads it reports
+/// the error with its span).
 fn file_hash(f: &ir::DataFile) -> (String, String) {
-    let sha = match std::fs::read(&f.path) {
-        Ok(bytes) => sha256_hex(&bytes),
-        Err(e) => format!("unreadable:{e}"),
+    let kind = InputKind::data("a data file");
+    let sha = match crate::input::sha256(&f.path, kind) {
+        Ok((hex, _)) => hex,
+        Err(e) => format!("unreadable:{}", e.predicate(kind)),
     };
     (f.written.clone(), sha)
 }

@@ -46,8 +46,8 @@ pub struct InputFile {
 pub struct Manifest {
     /// dvti's version (`CARGO_PKG_VERSION`).
     pub dvti_version: String,
-    /// Git commit of the dvti checkout, `-dirty` when it has uncommitted changes, or
-    /// `unknown` (see [`detect_git_commit`]).
+    /// Git commit dvti was built from, `-dirty` when its sources had uncommitted changes, or
+    /// `unknown` (see [`BUILD_COMMIT`]).
     pub git_commit: String,
     /// The scenario.
     pub scenario: ScenarioRecord,
@@ -61,12 +61,12 @@ pub struct Manifest {
 
 impl Manifest {
     /// A manifest for a scenario: hashes the canonical text, records the version and the git
-    /// commit of the checkout dvti was built from (if it is still there).
+    /// commit dvti was built from.
     pub fn new(scenario_name: impl Into<String>, canonical_text: impl Into<String>) -> Self {
         let canonical_text = canonical_text.into();
         Self {
             dvti_version: env!("CARGO_PKG_VERSION").to_owned(),
-            git_commit: detect_git_commit(Path::new(env!("CARGO_MANIFEST_DIR"))),
+            git_commit: BUILD_COMMIT.to_owned(),
             scenario: ScenarioRecord {
                 name: scenario_name.into(),
                 sha256: sha256_hex(canonical_text.as_bytes()),
@@ -107,32 +107,8 @@ impl Manifest {
     }
 }
 
-fn git(dir: &Path, args: &[&str]) -> Option<String> {
-    let out = std::process::Command::new("git")
-        .arg("-C")
-        .arg(dir)
-        .args(args)
-        .stdin(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .output()
-        .ok()?;
-    out.status
-        .success()
-        .then(|| String::from_utf8_lossy(&out.stdout).trim().to_owned())
-}
-
-/// The commit checked out in `dir`, asked of `git` at run time (so the build itself stays
-/// independent of git). `<hash>-dirty` when tracked files have uncommitted changes, `unknown`
-/// when `dir` is not a git checkout or git is not installed.
-pub fn detect_git_commit(dir: &Path) -> String {
-    match git(dir, &["rev-parse", "HEAD"]) {
-        Some(hash) if hash.len() == 40 && hash.bytes().all(|c| c.is_ascii_hexdigit()) => {
-            match git(dir, &["status", "--porcelain", "--untracked-files=no"]) {
-                Some(s) if s.is_empty() => hash,
-                Some(_) => format!("{hash}-dirty"),
-                None => hash,
-            }
-        }
-        _ => "unknown".to_owned(),
-    }
-}
+/// The commit dvti was built from, recorded by `build.rs` when the binary is built (a run
+/// never asks git: it would take the checkout's index lock, and an installed binary would
+/// report whatever tree sits at its build path). `<hash>-dirty` when the sources had
+/// uncommitted changes, `unknown` when built outside a git checkout or without git.
+pub const BUILD_COMMIT: &str = env!("DVTI_GIT_COMMIT");

@@ -15,9 +15,11 @@
 //!
 //! into a temporary sibling folder and renames it into place when complete.
 //!
+//! - [`escape`]: what the engineer and the data files wrote is escaped in markdown and HTML.
 //! - [`format`]: deterministic number formatting (fixed decimals, no `-0.00`).
 //! - [`plot`]: SVG plots (line, log–log with marker lines, bars/histogram, heat map).
 
+pub mod escape;
 pub mod format;
 pub mod manifest;
 pub mod model;

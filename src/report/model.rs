@@ -208,12 +208,14 @@ pub struct Figure {
 }
 
 impl Figure {
-    /// A figure from an SVG string.
+    /// A figure from an SVG string. Control characters (a label from the scenario or a data
+    /// file may hold one) are made visible: XML forbids most of them, and a browser would
+    /// refuse the whole figure.
     pub fn new(id: impl Into<String>, caption: impl Into<String>, svg: String) -> Self {
         Self {
             id: id.into(),
             caption: caption.into(),
-            svg,
+            svg: crate::diag::text::escape_text(&svg).into_owned(),
         }
     }
 

@@ -2,26 +2,30 @@
 
 use serde_json::Value;
 
+use crate::diag::text::escape_text;
+
+use super::escape::{html_text, md_text, MdContext};
 use super::model::{Bundle, Cell, Figure, Table};
 use super::ReportError;
 
-/// Markdown table cell: pipes escaped, line breaks flattened.
-fn md_cell(s: &str) -> String {
-    s.replace('|', "\\|").replace(['\n', '\r'], " ")
-}
-
 /// `report.md`: headings, paragraphs, pipe tables (numbers right-aligned) and image links to
-/// `figures/<id>.svg`, then a provenance footer.
+/// `figures/<id>.svg`, then a provenance footer. Every text is escaped ([`md_text`]).
 pub fn markdown(bundle: &Bundle) -> String {
-    let mut out = format!("# {}\n", bundle.title.trim());
+    let line = |s: &str| md_text(s.trim(), MdContext::Line);
+    let cell = |s: &str| md_text(s, MdContext::Cell);
+    let mut out = format!("# {}\n", line(&bundle.title));
     for section in &bundle.sections {
-        out.push_str(&format!("\n## {}\n", section.title.trim()));
+        out.push_str(&format!("\n## {}\n", line(&section.title)));
         for p in &section.paragraphs {
-            out.push_str(&format!("\n{}\n", p.trim()));
+            out.push_str(&format!("\n{}\n", md_text(p.trim(), MdContext::Block)));
         }
         for t in &section.tables {
-            out.push_str(&format!("\n**Table {}.** {}\n\n", t.id, t.caption.trim()));
-            let headings: Vec<String> = t.columns.iter().map(|c| md_cell(&c.heading())).collect();
+            out.push_str(&format!(
+                "\n**Table {}.** {}\n\n",
+                line(&t.id),
+                line(&t.caption)
+            ));
+            let headings: Vec<String> = t.columns.iter().map(|c| cell(&c.heading())).collect();
             out.push_str(&format!("| {} |\n", headings.join(" | ")));
             let aligns: Vec<&str> = (0..t.columns.len())
                 .map(|j| {
@@ -34,7 +38,7 @@ pub fn markdown(bundle: &Bundle) -> String {
                 .collect();
             out.push_str(&format!("|{}|\n", aligns.join("|")));
             for row in &t.rows {
-                let cells: Vec<String> = row.iter().map(|c| md_cell(&c.render())).collect();
+                let cells: Vec<String> = row.iter().map(|c| cell(&c.render())).collect();
                 out.push_str(&format!("| {} |\n", cells.join(" | ")));
             }
             out.push_str(&format!("\nCSV: `tables/{}.csv`\n", t.id));
@@ -42,36 +46,31 @@ pub fn markdown(bundle: &Bundle) -> String {
         for f in &section.figures {
             out.push_str(&format!(
                 "\n![{}](figures/{}.svg)\n\n*Figure {}.* {}\n",
-                md_cell(f.caption.trim()),
+                md_text(f.caption.trim(), MdContext::LinkText),
                 f.id,
-                f.id,
-                f.caption.trim()
+                line(&f.id),
+                line(&f.caption)
             ));
         }
     }
     let m = &bundle.manifest;
     out.push_str(&format!(
-        "\n---\n\nScenario `{}` (sha256 `{}`), dvti {} (commit `{}`). Inputs and settings: \
-         `manifest.json`.\n",
-        m.scenario.name, m.scenario.sha256, m.dvti_version, m.git_commit
+        "\n---\n\n{}\n",
+        md_text(
+            &format!(
+                "Scenario `{}` (sha256 `{}`), dvti {} (commit `{}`). Inputs and settings: \
+                 `manifest.json`.",
+                m.scenario.name, m.scenario.sha256, m.dvti_version, m.git_commit
+            ),
+            MdContext::Block
+        )
     ));
     out
 }
 
-/// Escapes text for HTML content and attribute values.
+/// Escapes text for HTML content and attribute values (control characters made visible).
 pub fn html_escape(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&#39;"),
-            c => out.push(c),
-        }
-    }
-    out
+    html_text(s)
 }
 
 const STYLE: &str = "body{font-family:sans-serif;max-width:60rem;margin:2rem auto;padding:0 1rem;\
@@ -163,10 +162,12 @@ pub fn table_csv(t: &Table) -> Result<String, ReportError> {
         what: format!("table {}", t.id),
         reason: e.to_string(),
     };
-    w.write_record(t.columns.iter().map(|c| c.heading()))
+    // Text cells are data, kept as written, but no control character reaches the file.
+    let text = |s: String| escape_text(&s).into_owned();
+    w.write_record(t.columns.iter().map(|c| text(c.heading())))
         .map_err(csv_err)?;
     for row in &t.rows {
-        w.write_record(row.iter().map(Cell::render))
+        w.write_record(row.iter().map(|c| text(c.render())))
             .map_err(csv_err)?;
     }
     let bytes = w.into_inner().map_err(|e| ReportError::Render {

@@ -5,6 +5,7 @@
 
 use super::value::ModuleId;
 use crate::diag::{did_you_mean, Diagnostic, SourceMap};
+use crate::input::{InputError, InputKind};
 use crate::syntax::ast::{self, ItemKind, UseTarget};
 use crate::syntax::{parse, FileId, Span};
 use std::collections::BTreeMap;
@@ -165,26 +166,10 @@ impl Loader {
             self.out.diags.push(d);
             return None;
         }
-        // Only regular files: a folder or a device (`/dev/zero`) is refused before reading.
-        let bytes = match std::fs::metadata(path) {
-            Ok(md) if !md.is_file() => Err(std::io::Error::other("it is not a regular file")),
-            _ => std::fs::read(path),
-        };
-        let bytes = match bytes {
+        let bytes = match crate::input::read(path, InputKind::SCENARIO) {
             Ok(b) => b,
             Err(e) => {
-                let what = if e.kind() == std::io::ErrorKind::NotFound {
-                    "does not exist".to_string()
-                } else {
-                    format!("cannot be read ({e})")
-                };
-                let mut d = Diagnostic::error("file_not_found", format!("`{display}` {what}"));
-                if let Some(s) = from {
-                    d = d
-                        .with_label(s, "imported here")
-                        .with_help("file imports are relative to the importing file");
-                }
-                self.out.diags.push(d);
+                self.out.diags.push(unreadable(&display, &e, from));
                 return None;
             }
         };
@@ -474,6 +459,29 @@ impl Loader {
     }
 }
 
+/// The diagnostic for a `.dvti` file that could not be read (`from`: the `use` naming it).
+fn unreadable(display: &str, e: &InputError, from: Option<Span>) -> Diagnostic {
+    let code = match e {
+        InputError::NotFound => "file_not_found",
+        InputError::NotRegular(_) => "not_a_file",
+        InputError::TooLarge { .. } => "file_too_large",
+        InputError::Binary(_) => "binary_file",
+        InputError::Io(_) => "file_unreadable",
+    };
+    let kind = InputKind::SCENARIO;
+    let mut d = Diagnostic::error(code, format!("`{display}` {}", e.predicate(kind)));
+    if let Some(s) = from {
+        d = d.with_label(s, "imported here");
+    }
+    let help = match e {
+        InputError::NotFound if from.is_some() => {
+            Some("file imports are relative to the importing file".to_string())
+        }
+        _ => e.help(kind),
+    };
+    d.with_help_opt(help)
+}
+
 /// Names of the stdlib modules.
 pub(crate) fn stdlib_names() -> Vec<String> {
     EMBEDDED_STDLIB.iter().map(|(n, _)| n.to_string()).collect()
@@ -517,6 +525,52 @@ pub(crate) fn normalize(p: &Path) -> PathBuf {
         return PathBuf::from(".");
     }
     out.iter().collect()
+}
+
+/// `path` relative to the directory `base`, `/`-separated, the same whatever the working
+/// directory (both are given relative to it, or absolute). Lexical when the two share their
+/// leading `..`s, else through the absolute paths; `path` as it is without a `base`.
+pub(crate) fn relative_to(path: &Path, base: Option<&Path>) -> String {
+    let Some(base) = base else {
+        return display_path(path);
+    };
+    let (p, b) = (normalize(path), normalize(base));
+    let rel = lexical_relative(&p, &b).or_else(|| {
+        let abs = |x: &Path| std::fs::canonicalize(x).or_else(|_| std::path::absolute(x));
+        lexical_relative(&abs(&p).ok()?, &abs(&b).ok()?)
+    });
+    display_path(&rel.unwrap_or(p))
+}
+
+/// `path` relative to `base`, both normalised, if that needs no knowledge of the file system.
+fn lexical_relative(path: &Path, base: &Path) -> Option<PathBuf> {
+    let p: Vec<Component<'_>> = path
+        .components()
+        .filter(|c| *c != Component::CurDir)
+        .collect();
+    let b: Vec<Component<'_>> = base
+        .components()
+        .filter(|c| *c != Component::CurDir)
+        .collect();
+    if path.is_absolute() != base.is_absolute() {
+        return None;
+    }
+    let common = p.iter().zip(&b).take_while(|(x, y)| x == y).count();
+    // Going up out of a `..` of `base` would need the name of the folder it leads to.
+    if b[common..]
+        .iter()
+        .any(|c| !matches!(c, Component::Normal(_)))
+    {
+        return None;
+    }
+    let mut out = PathBuf::new();
+    for _ in common..b.len() {
+        out.push("..");
+    }
+    for c in &p[common..] {
+        out.push(c.as_os_str());
+    }
+    Some(out)
 }
 
 /// A path as shown in diagnostics: normalised, with `/` separators.

@@ -154,7 +154,10 @@ fn resolve_module(
                 let Some(v) = ev.item(m, &l.name.name, l.name.span) else {
                     continue;
                 };
-                let mut cx = Cx { diags };
+                let mut cx = Cx {
+                    diags,
+                    root_dir: md.dir.as_deref(),
+                };
                 if let VKind::Call(c) = &v.kind {
                     match builtin(c.func).map(|b| b.returns) {
                         Some(Returns::Geometry) => {
@@ -214,7 +217,10 @@ fn resolve_module(
                     }) if b.kind.name == "loop" => Some(ev.effects_of(*mm, *span)),
                     _ => None,
                 };
-                let mut cx = Cx { diags };
+                let mut cx = Cx {
+                    diags,
+                    root_dir: md.dir.as_deref(),
+                };
                 match b.kind.name.as_str() {
                     "rail" => out.rails.extend(typing::rail(&mut cx, rec)),
                     "pad" => out.pads.extend(typing::layer(&mut cx, rec)),

@@ -85,7 +85,11 @@ pub(super) fn convert_error(e: &pest::error::Error<Rule>, text: &str, file: File
                 span: Span::new(file, pos.min(text.len()), pos.min(text.len())),
                 message: "the file is too complex to parse".into(),
                 label: "the parser gave up here".into(),
-                help: Some("split long expressions with `let` bindings".into()),
+                help: Some(
+                    "split long expressions with `let` bindings and deeply nested blocks into \
+                     named blocks"
+                        .into(),
+                ),
                 related: None,
             };
         }
@@ -100,7 +104,7 @@ pub(super) fn convert_error(e: &pest::error::Error<Rule>, text: &str, file: File
     let found_txt = if found.is_empty() {
         "the end of the file".to_string()
     } else {
-        format!("`{}`", found.escape_debug())
+        quote_token(found)
     };
     let mut message = if expected_txt.is_empty() {
         format!("unexpected {found_txt}")
@@ -197,6 +201,20 @@ fn previous_word(text: &str, pos: usize) -> Option<&str> {
 }
 
 /// The word or character at `pos`, for "found …".
+/// A found token as the message quotes it: escaped, and cut after
+/// [`EXCERPT_CHARS`](crate::diag::text::EXCERPT_CHARS) characters (a word can be a whole
+/// file long).
+fn quote_token(found: &str) -> String {
+    let limit = crate::diag::text::EXCERPT_CHARS;
+    let head: String = found.chars().take(limit).collect();
+    let cut = if found.chars().nth(limit).is_some() {
+        "…"
+    } else {
+        ""
+    };
+    format!("`{}{cut}`", head.escape_debug())
+}
+
 fn found_token(text: &str, pos: usize) -> &str {
     let rest = text.get(pos..).unwrap_or("");
     let mut end = 0;

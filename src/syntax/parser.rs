@@ -34,7 +34,10 @@ pub struct SyntaxError {
 }
 
 /// Parses one file. `file` is the id that all spans will carry.
+/// Line ends may be `\n`, `\r\n` or a lone `\r` ([`super::normalize_line_ends`]).
 pub fn parse(text: &str, file: FileId) -> Result<Module, Box<SyntaxError>> {
+    let normalized = super::normalize_line_ends(text);
+    let text = normalized.as_ref();
     check_nesting(text, file)?;
     static DETAIL: Once = Once::new();
     // Detailed attempts give the literal tokens (`=`, `{`) the parser expected.
@@ -439,13 +442,7 @@ fn check_nesting(text: &str, file: FileId) -> Result<(), Box<SyntaxError>> {
             b'(' | b'[' | b'{' => {
                 depth += 1;
                 if depth > MAX_NESTING {
-                    return Err(Box::new(SyntaxError {
-                        span: Span::new(file, i, i + 1),
-                        message: format!("brackets are nested more than {MAX_NESTING} deep"),
-                        label: "too deep".into(),
-                        help: Some("split the expression with `let` bindings".into()),
-                        related: None,
-                    }));
+                    return Err(too_deep(file, i, bytes[i] == b'{'));
                 }
             }
             b')' | b']' | b'}' => depth = depth.saturating_sub(1),
@@ -454,4 +451,28 @@ fn check_nesting(text: &str, file: FileId) -> Result<(), Box<SyntaxError>> {
         i += 1;
     }
     Ok(())
+}
+
+/// The nesting error at the bracket at `at`, with advice that fits what is nested: blocks are
+/// flattened into named blocks, expressions into `let` bindings.
+fn too_deep(file: FileId, at: usize, block: bool) -> Box<SyntaxError> {
+    let (message, help) = if block {
+        (
+            format!("blocks are nested more than {MAX_NESTING} deep"),
+            "declare the inner blocks as named blocks at the top of the file and refer to them \
+             by name (`pad = soft_pad`) or build on them with `extends`",
+        )
+    } else {
+        (
+            format!("brackets are nested more than {MAX_NESTING} deep"),
+            "split the expression with `let` bindings",
+        )
+    };
+    Box::new(SyntaxError {
+        span: Span::new(file, at, at + 1),
+        message,
+        label: "too deep".into(),
+        help: Some(help.into()),
+        related: None,
+    })
 }

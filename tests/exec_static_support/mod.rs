@@ -83,6 +83,7 @@ pub fn benkelman(path: &str, wheel_load: Option<f64>) -> StiffnessSource {
             file: DataFile {
                 written: path.into(),
                 path: PathBuf::from(path),
+                from_root: path.into(),
                 span: Span::default(),
             },
             wheel_load,

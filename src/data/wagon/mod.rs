@@ -225,7 +225,7 @@ impl WagonData {
 
 /// Reads a wagon export from disk.
 pub fn read_wagon(path: &Path) -> Result<WagonData, DataError> {
-    parse::parse_wagon_source(SourceText::read(path)?)
+    parse::parse_wagon_source(SourceText::read(path, "a track-recording-wagon export")?)
 }
 
 /// Parses wagon-export bytes; `name` is shown in diagnostics.

@@ -140,7 +140,7 @@ fn parse_columns(
             Some(c) if columns.contains(&c) => problems.push(src.error(
                 DataErrorKind::DuplicateColumn,
                 f.span(),
-                format!("column `{}` appears twice", f.text),
+                format!("column `{}` appears twice", shorten(f.text)),
                 "second time",
                 Some("remove one of the two columns from the export".into()),
             )),

@@ -94,7 +94,7 @@ fn step_error(
                     .to_owned(),
             );
             // Re-read the file only now, to point at the row.
-            match SourceText::read(path) {
+            match SourceText::read(path, "a geometry record") {
                 Ok(src) => match line_of(&src, index) {
                     Some(line) => src.error(
                         DataErrorKind::BadStep,
@@ -210,14 +210,9 @@ pub(super) fn excitation(
     steps: &mut Vec<SourceStep>,
 ) -> Result<Profile, ExecError> {
     let name = file.path.display().to_string();
-    let bytes = std::fs::read(&file.path).map_err(|e| {
-        DataError::without_location(
-            DataErrorKind::Io,
-            name.clone(),
-            format!("cannot read the file: {e}"),
-            Some("check the path; relative paths are taken from the scenario file".into()),
-        )
-    })?;
+    let kind = crate::input::InputKind::data("an MBS excitation table");
+    let bytes = crate::input::read(&file.path, kind)
+        .map_err(|e| crate::data::source::input_error(name.clone(), &e, kind))?;
     let ex = parse_excitation(&name, &bytes, Some(LengthUnit::Mm))?;
     ctx.input(&file.written, &file.path);
     let t = &ex.table;

@@ -27,9 +27,11 @@ use crate::syntax::Span;
 use crate::units::{format_number, Dim};
 use std::path::Path;
 
-/// The typing context: where diagnostics go.
+/// The typing context: where diagnostics go, and the directory of the checked (root) file,
+/// which the IR's data paths are recorded relative to.
 pub(crate) struct Cx<'a> {
     pub diags: &'a mut Vec<Diagnostic>,
+    pub root_dir: Option<&'a Path>,
 }
 
 impl Cx<'_> {
@@ -547,27 +549,49 @@ pub(crate) fn data_file(
         Some(d) => super::loader::normalize(&d.join(written)),
         None => super::loader::normalize(Path::new(written)),
     };
-    if !path.is_file() {
-        let why = if path.is_dir() {
-            "is a folder, not a file"
-        } else {
-            "does not exist"
-        };
-        cx.err(
-            Diagnostic::error("data_file_missing", format!("data file `{written}` {why}"))
-                .with_label(
-                    v.span,
-                    format!("looked for {}", super::loader::display_path(&path)),
-                )
-                .with_help("data paths are relative to the .dvti file that names them"),
-        );
+    if let Err(e) = crate::input::check(&path, crate::input::InputKind::data("a data file")) {
+        cx.err(data_file_error(written, &path, v.span, &e));
         return None;
     }
     Some(DataFile {
         written: written.to_string(),
+        from_root: super::loader::relative_to(&path, cx.root_dir),
         path,
         span: v.span,
     })
+}
+
+/// Why the data file at `path` (written `written` at `span`) cannot be used.
+fn data_file_error(
+    written: &str,
+    path: &Path,
+    span: Span,
+    e: &crate::input::InputError,
+) -> Diagnostic {
+    use crate::input::{InputError, InputKind};
+    let code = match e {
+        InputError::NotFound => "data_file_missing",
+        InputError::TooLarge { .. } => "data_file_too_large",
+        _ => "data_file_unusable",
+    };
+    let help = match e {
+        InputError::NotFound => None,
+        _ => e.help(InputKind::data("a data file")),
+    };
+    Diagnostic::error(
+        code,
+        format!(
+            "data file `{written}` {}",
+            e.predicate(InputKind::data("a data file"))
+        ),
+    )
+    .with_label(
+        span,
+        format!("looked for {}", super::loader::display_path(path)),
+    )
+    .with_help(
+        help.unwrap_or_else(|| "data paths are relative to the .dvti file that names them".into()),
+    )
 }
 
 /// A seed: a whole number that fits in u64 exactly.

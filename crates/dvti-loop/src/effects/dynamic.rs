@@ -258,6 +258,12 @@ impl DynamicCandidate {
     }
 }
 
+/// Fewest samples a measured wheel-load series may have. The loop's spectral checks (the
+/// revolution and sleeper-passing lines) and its held-out blocks need several periods of the
+/// slowest line; below 64 samples neither a spectrum nor a cross-validation fold means
+/// anything. The file reader applies the same bound, so both say the same.
+pub const MIN_WHEEL_LOAD_SAMPLES: usize = 64;
+
 /// A measured wheel-load series.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct WheelLoadSeries {
@@ -268,7 +274,7 @@ pub struct WheelLoadSeries {
 }
 
 impl WheelLoadSeries {
-    /// Checks rate, length (≥ 64 samples) and finiteness.
+    /// Checks rate, length (at least [`MIN_WHEEL_LOAD_SAMPLES`]) and finiteness.
     pub fn validate(&self) -> LoopResult<()> {
         let err = |what: String| LoopError::Series {
             name: "wheel load".into(),
@@ -277,14 +283,22 @@ impl WheelLoadSeries {
         if !(self.sample_rate.is_finite() && self.sample_rate > 0.0) {
             return Err(err(format!("sample rate {} Hz", self.sample_rate)));
         }
-        if self.values.len() < 64 {
-            return Err(err(format!("{} samples; needs >= 64", self.values.len())));
+        if self.values.len() < MIN_WHEEL_LOAD_SAMPLES {
+            return Err(err(too_few_wheel_load_samples(self.values.len())));
         }
         if let Some(i) = self.values.iter().position(|v| !v.is_finite()) {
             return Err(err(format!("sample {i} is not finite")));
         }
         Ok(())
     }
+}
+
+/// The message for a wheel-load series of `n` samples, shorter than the loop accepts.
+pub fn too_few_wheel_load_samples(n: usize) -> String {
+    format!(
+        "the wheel-load series has {n} samples; the dynamic loop needs at least \
+         {MIN_WHEEL_LOAD_SAMPLES}"
+    )
 }
 
 /// The run the series belongs to: what sets the physical frequencies.
