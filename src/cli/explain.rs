@@ -1,13 +1,15 @@
 //! `dvti explain FILE`: print the compiled stage graph of every scenario and study in a file.
 
 use crate::diag::render_terminal;
+use crate::diag::text::{escape_line, escape_text};
 use crate::plan::{plan_scenario, plan_study};
 use crate::resolve::check_files;
 use std::io::IsTerminal;
 use std::path::Path;
 use std::process::ExitCode;
 
-/// Runs `dvti explain`: stages, their inputs and content hashes, to stdout.
+/// Runs `dvti explain`: stages, their inputs and content hashes, to stdout (file names the
+/// scenario wrote are escaped like every other input text).
 pub fn run(file: &Path) -> ExitCode {
     let checked = check_files(&[file]);
     let color = std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none();
@@ -23,7 +25,7 @@ pub fn run(file: &Path) -> ExitCode {
     if module.scenarios.is_empty() && module.studies.is_empty() && module.loops.is_empty() {
         eprintln!(
             "dvti explain: {} declares no scenario, study or loop",
-            module.file
+            escape_line(&module.file)
         );
         return ExitCode::FAILURE;
     }
@@ -37,13 +39,19 @@ pub fn run(file: &Path) -> ExitCode {
             .unwrap_or_default()
     };
     for sc in &module.scenarios {
-        print!("{}{}", plan_scenario(sc).explain(), cost());
+        print!(
+            "{}",
+            escape_text(&format!("{}{}", plan_scenario(sc).explain(), cost()))
+        );
     }
     for st in &module.studies {
-        print!("{}{}", plan_study(st).explain(), cost());
+        print!(
+            "{}",
+            escape_text(&format!("{}{}", plan_study(st).explain(), cost()))
+        );
     }
     for l in &module.loops {
-        print!("{}{}", explain_loop(l), cost());
+        print!("{}", escape_text(&format!("{}{}", explain_loop(l), cost())));
     }
     ExitCode::SUCCESS
 }

@@ -2,8 +2,10 @@
 //! the report bundle.
 
 use crate::diag::render_terminal;
+use crate::diag::text::{escape_line, escape_text, path_line};
 use crate::exec::bundle::build_bundle;
 use crate::exec::ExecError;
+use crate::input::InputKind;
 use crate::report::{check_output, write_bundle_with, ReportError, WriteOptions};
 use crate::resolve::check_files;
 use miette::{GraphicalReportHandler, GraphicalTheme};
@@ -35,7 +37,7 @@ pub fn render_exec_error(e: ExecError, sources: &crate::diag::SourceMap, color: 
             }
             out
         }
-        ExecError::Io(m) => format!("error: {m}\n"),
+        ExecError::Io(m) => format!("error: {}\n", escape_text(&m)),
     }
 }
 
@@ -105,18 +107,29 @@ pub fn run(file: &Path, out: Option<&Path>, max_memory: Option<&str>, mode: Mode
     if mode == Mode::Loop && module.loops.is_empty() {
         eprintln!(
             "{cmd}: {} declares no `loop` block (write `loop name {{ model = …, candidates = effects }}`)",
-            module.file
+            escape_line(&module.file)
         );
         return ExitCode::FAILURE;
     }
     if module.scenarios.is_empty() && module.studies.is_empty() && module.loops.is_empty() {
-        eprintln!("{cmd}: {} declares no scenario, study or loop", module.file);
+        eprintln!(
+            "{cmd}: {} declares no scenario, study or loop",
+            escape_line(&module.file)
+        );
         return ExitCode::FAILURE;
     }
-    let text = match std::fs::read_to_string(file) {
-        Ok(t) => t,
+    let text = match crate::input::read(file, InputKind::SCENARIO).map(String::from_utf8) {
+        Ok(Ok(t)) => t,
+        Ok(Err(_)) => {
+            eprintln!("{cmd}: {} is not valid UTF-8", path_line(file));
+            return ExitCode::FAILURE;
+        }
         Err(e) => {
-            eprintln!("{cmd}: cannot read {}: {e}", file.display());
+            eprintln!(
+                "{cmd}: {} {}",
+                path_line(file),
+                e.predicate(InputKind::SCENARIO)
+            );
             return ExitCode::FAILURE;
         }
     };
@@ -157,9 +170,9 @@ pub fn run(file: &Path, out: Option<&Path>, max_memory: Option<&str>, mode: Mode
     match write_bundle_with(&bundle, &out, &opts) {
         Ok(w) => {
             for n in &w.notes {
-                eprintln!("{cmd}: note: {n}");
+                eprintln!("{cmd}: note: {}", escape_line(n));
             }
-            println!("{cmd}: bundle written to {}", w.path.display());
+            println!("{cmd}: bundle written to {}", path_line(&w.path));
             ExitCode::SUCCESS
         }
         Err(e) => {

@@ -136,10 +136,11 @@ pub fn module_peak(m: &ir::Module, threads: usize) -> f64 {
 /// Rows of a data file (lines), read up to a limit; `None` when it cannot be read (the stage
 /// that reads it reports that).
 pub fn count_rows(file: &ir::DataFile) -> Option<usize> {
-    let f = std::fs::File::open(&file.path).ok()?;
+    let kind = crate::input::InputKind::data("a data file");
+    let (f, _) = crate::input::open(&file.path, kind).ok()?;
     let mut rows = 0usize;
     let mut buf = vec![0u8; 1 << 16];
-    let mut reader = f.take(4 << 30);
+    let mut reader = f.take(kind.limit);
     loop {
         let n = reader.read(&mut buf).ok()?;
         if n == 0 {

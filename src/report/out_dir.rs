@@ -85,15 +85,7 @@ fn parse_sibling<'a>(entry: &OsStr, name: &OsStr, tags: [&'a str; 2]) -> Option<
 
 /// A name as it may be shown: control characters escaped.
 fn shown(name: &str) -> String {
-    name.chars()
-        .flat_map(|c| {
-            if c.is_control() {
-                c.escape_default().collect::<Vec<_>>()
-            } else {
-                vec![c]
-            }
-        })
-        .collect()
+    crate::diag::text::escape_line(name).into_owned()
 }
 
 fn refuse(out: &Path, found: Vec<String>) -> ReportError {
