@@ -122,6 +122,17 @@ pub fn calibrate_dissertation(
     setup: &CalibrationSetup,
     params: &DissertationParams,
 ) -> FemResult<Calibration> {
+    calibrate_dissertation_observed(data, setup, params, &mut |_| {})
+}
+
+/// [`calibrate_dissertation`], calling `observe` after every iteration, so a caller can show
+/// progress on a long calibration.
+pub fn calibrate_dissertation_observed(
+    data: &DeflectionData,
+    setup: &CalibrationSetup,
+    params: &DissertationParams,
+    observe: &mut dyn FnMut(super::CalibrationProgress),
+) -> FemResult<Calibration> {
     params.validate()?;
     let loads = data.wheel_loads();
     let [force] = loads[..] else {
@@ -241,6 +252,11 @@ pub fn calibrate_dissertation(
         if best.as_ref().is_none_or(|(r, _, _)| rms < *r) {
             best = Some((rms, k.clone(), targets.clone()));
         }
+        observe(super::CalibrationProgress {
+            step: iteration + 1,
+            max_steps: params.max_iterations + 1,
+            rms: best.as_ref().map_or(rms, |b| b.0),
+        });
         if iteration > 0 && changed == 0 {
             converged = true;
             reason = format!(

@@ -15,6 +15,9 @@ use faer::Mat;
 /// Decay exponent separating two probes: e^(−40) ≈ 4e-18.
 const DECAY: f64 = 40.0;
 
+/// Probe columns solved together (see [`seat_influence`]).
+const BLOCK: usize = 8;
+
 /// Banded seat influence matrix.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SeatInfluence {
@@ -82,26 +85,44 @@ pub fn seat_influence(
     let decay_length = (4.0 * ei * a_max / min_seat_stiffness).powf(0.25);
     let decay_seats = (DECAY * decay_length / a_min).ceil() as usize;
     let stride = (half_width + decay_seats).min(n).max(1);
-    let mut rhs = Mat::<f64>::zeros(a.dofs.n_dofs, stride);
-    for (j, &w) in seat_w.iter().enumerate() {
-        rhs[(w, j % stride)] = 1.0;
-    }
-    let x = solver.solve_columns(rhs)?;
     let width = 2 * half_width + 1;
     let mut g = vec![0.0; n * width];
-    for j in 0..n {
-        let col = j % stride;
-        let lo = j.saturating_sub(half_width);
-        let hi = (j + half_width).min(n - 1);
-        for m in lo..=hi {
-            let v = x[(seat_w[m], col)];
-            if !v.is_finite() {
-                return Err(FemError::NonFinite(format!(
-                    "influence of seat {j} at seat {m}"
-                )));
-            }
-            g[j * width + (m + half_width - j)] = v;
+    // Probes are solved BLOCK at a time in one reused buffer: all `stride` of them at once
+    // would be a dense dofs × stride matrix per call (2 GB for a 1e5-seat track), whose
+    // page faults and clearing cost more than the solves.
+    let n_dofs = a.dofs.n_dofs;
+    let mut block = Mat::<f64>::zeros(n_dofs, BLOCK.min(stride));
+    let mut c0 = 0;
+    while c0 < stride {
+        let cols = BLOCK.min(stride - c0);
+        if block.ncols() == cols {
+            block.fill(0.0);
+        } else {
+            block = Mat::<f64>::zeros(n_dofs, cols);
         }
+        for c in 0..cols {
+            for j in (c0 + c..n).step_by(stride) {
+                block[(seat_w[j], c)] = 1.0;
+            }
+        }
+        let x = solver.solve_columns(block)?;
+        for c in 0..cols {
+            for j in (c0 + c..n).step_by(stride) {
+                let lo = j.saturating_sub(half_width);
+                let hi = (j + half_width).min(n - 1);
+                for m in lo..=hi {
+                    let v = x[(seat_w[m], c)];
+                    if !v.is_finite() {
+                        return Err(FemError::NonFinite(format!(
+                            "influence of seat {j} at seat {m}"
+                        )));
+                    }
+                    g[j * width + (m + half_width - j)] = v;
+                }
+            }
+        }
+        block = x;
+        c0 += cols;
     }
     Ok(SeatInfluence {
         n,

@@ -15,6 +15,7 @@
 use super::banded::banded_cholesky_solve;
 use super::influence::SeatInfluence;
 use super::output::{rms_max, Bound, Calibration, CalibrationStats, IterationRecord, Method};
+use super::CalibrationProgress;
 use super::{end_means, interpolated_compliance, zimmermann_support, CalibrationSetup, SeatModel};
 use crate::benkelman::DeflectionData;
 use crate::error::{FemError, FemResult};
@@ -201,6 +202,17 @@ pub fn calibrate_least_squares(
     setup: &CalibrationSetup,
     params: &LeastSquaresParams,
 ) -> FemResult<Calibration> {
+    calibrate_least_squares_observed(data, setup, params, &mut |_| {})
+}
+
+/// [`calibrate_least_squares`], calling `observe` after every step (accepted or rejected),
+/// so a caller can show progress on a long calibration.
+pub fn calibrate_least_squares_observed(
+    data: &DeflectionData,
+    setup: &CalibrationSetup,
+    params: &LeastSquaresParams,
+    observe: &mut dyn FnMut(CalibrationProgress),
+) -> FemResult<Calibration> {
     params.validate()?;
     let (lo, hi) = (params.lower_bound.ln(), params.upper_bound.ln());
     let mean_force =
@@ -280,6 +292,16 @@ pub fn calibrate_least_squares(
             .map(|(a, b)| (a - b).abs())
             .fold(0.0, f64::max);
         let (candidate, g_candidate) = evaluate(&mut model, &trial)?;
+        let better = if candidate.cost < current.cost {
+            &candidate
+        } else {
+            &current
+        };
+        observe(CalibrationProgress {
+            step: iterations + rejected + 1,
+            max_steps: params.max_iterations,
+            rms: rms_max(better.residual_mm.iter().map(|r| r * 1e-3)).0,
+        });
         if candidate.cost < current.cost {
             let decrease = (current.cost - candidate.cost) / current.cost.max(f64::MIN_POSITIVE);
             p = trial;

@@ -29,6 +29,18 @@ use crate::static_solve::StaticSolver;
 use influence::SeatInfluence;
 use serde::{Deserialize, Serialize};
 
+/// Where an iterative calibration stands after one model evaluation, for a caller that shows
+/// progress (the calibrators do no I/O themselves).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CalibrationProgress {
+    /// Model evaluations so far (accepted and rejected steps).
+    pub step: usize,
+    /// Evaluations the iteration limit allows.
+    pub max_steps: usize,
+    /// RMS residual of the best iterate so far, m.
+    pub rms: f64,
+}
+
 /// Which seat parameter is calibrated. The pad is always in series above it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 pub enum CalibratedLayer {
