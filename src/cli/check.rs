@@ -1,6 +1,7 @@
 //! `dvti check FILE…`: parse, resolve and type-check; print every diagnostic.
 
 use crate::diag::render_terminal;
+use crate::exec::inputs::check_inputs;
 use crate::resolve::check_files;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -13,6 +14,20 @@ pub fn run(args: &[PathBuf]) -> ExitCode {
     let color = std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none();
     if !checked.diagnostics.is_empty() {
         eprint!("{}", render_terminal(&checked.diagnostics, color));
+    }
+    // The data files, read as `dvti run` reads them (same readers, same diagnostics).
+    let inputs = check_inputs(&checked.modules);
+    let n_input_errors = inputs.errors.len();
+    for e in inputs.errors {
+        eprint!("{}", super::render_exec_error(e, &checked.sources, color));
+    }
+    let input_warnings: Vec<_> = inputs
+        .warnings
+        .into_iter()
+        .map(|w| checked.sources.finish(w))
+        .collect();
+    if !input_warnings.is_empty() {
+        eprint!("{}", render_terminal(&input_warnings, color));
     }
     for m in &checked.modules {
         let mut parts = Vec::new();
@@ -43,8 +58,9 @@ pub fn run(args: &[PathBuf]) -> ExitCode {
         };
         println!("{}: {what}", m.file);
     }
-    let errors = checked.diagnostics.iter().filter(|d| d.is_error()).count();
-    let warnings = checked.diagnostics.len() - errors;
+    let resolve_errors = checked.diagnostics.iter().filter(|d| d.is_error()).count();
+    let warnings = checked.diagnostics.len() - resolve_errors + input_warnings.len();
+    let errors = resolve_errors + n_input_errors;
     if errors > 0 {
         eprintln!(
             "dvti check: {errors} error{}, {warnings} warning{}",

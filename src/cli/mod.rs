@@ -22,7 +22,8 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Parse, resolve and type-check files; print every diagnostic.
+    /// Parse, resolve and type-check files and read the data files they name; print every
+    /// diagnostic.
     Check {
         /// `.dvti` files to check.
         #[arg(required = true)]

@@ -2,7 +2,7 @@
 //! the report bundle.
 
 use crate::diag::render_terminal;
-use crate::exec::bundle::build_bundle;
+use crate::exec::bundle::build;
 use crate::exec::ExecError;
 use crate::report::write_bundle;
 use crate::resolve::check_files;
@@ -93,8 +93,19 @@ pub fn run(file: &Path, out: Option<&Path>, mode: Mode) -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
-    let bundle = match build_bundle(module, &text) {
-        Ok(b) => b,
+    let bundle = match build(module, &text) {
+        Ok(b) => {
+            // The stages' warnings, as `dvti check` prints its own (also in the report).
+            let warnings: Vec<_> = b
+                .warnings
+                .iter()
+                .map(|w| checked.sources.finish(w.clone()))
+                .collect();
+            if !warnings.is_empty() {
+                eprint!("{}", render_terminal(&warnings, color));
+            }
+            b.bundle
+        }
         Err(e) => {
             eprint!("{}", render_exec_error(e, &checked.sources, color));
             eprintln!("{cmd}: failed; no bundle was written");

@@ -19,7 +19,44 @@ use serde::Serialize;
 
 use super::error::{DataError, DataErrorKind, Problems};
 use super::source::{is_blank, is_comment, split_fields, Field, SourceText};
-use super::values::{closest, integer, number};
+use super::values::{closest, integer, number, plausible, Plausible};
+
+/// Rail deflection under a Benkelman beam, mm (positive downward).
+const DEFLECTION_RANGE: Plausible = Plausible {
+    lo: -5.0,
+    hi: 20.0,
+    unit: "mm",
+    why: "a rail deflection beyond about 20 mm under one wheel is not a track, and a rail \
+          lifts at most a few tenths of a mm ahead of the wheel (the measured sections read \
+          -0.06 … 2.3 mm)",
+};
+
+/// Distance of a reading from the loaded seat, m.
+const OFFSET_RANGE: Plausible = Plausible {
+    lo: 0.0,
+    hi: 30.0,
+    unit: "m",
+    why: "a deflection line dies out within a few metres of the load (the measured lines \
+          end at 4.8 m)",
+};
+
+/// Wheel load of a reading, kN.
+const WHEEL_LOAD_RANGE: Plausible = Plausible {
+    lo: 1.0,
+    hi: 500.0,
+    unit: "kN",
+    why: "a 40 t axle, the heaviest in service, puts 196 kN on each wheel (the measurements: \
+          85 and 100 kN)",
+};
+
+/// Seat numbers.
+const SEAT_RANGE: Plausible = Plausible {
+    lo: -2_000_000.0,
+    hi: 2_000_000.0,
+    unit: "",
+    why: "seat numbers count the sleepers of a section; a rail's seats step by 2, so 2 000 000 \
+          is 600 km of track (the measured sections number 1–150)",
+};
 
 /// One deflection reading: seat `measured_seat` read while the wheel stood on `loaded_seat`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -151,6 +188,76 @@ impl BenkelmanData {
     /// The decoded file text (for diagnostics made by callers).
     pub fn source(&self) -> &SourceText {
         &self.source
+    }
+
+    /// Refuses readings that a calibration cannot use although every value is plausible:
+    /// no reading shows the rail going down, every reading is the same, or one loaded seat's
+    /// deflection line is constant. `rows` are readings of this file (e.g. from
+    /// [`Self::rows_at_load`]).
+    pub fn check_calibratable(&self, rows: &[DeflectionRow]) -> Result<(), DataError> {
+        let Some(first) = rows.first() else {
+            return Ok(());
+        };
+        let mm = |m: f64| crate::report::format::fixed(m * 1e3, 2);
+        let at = |row: &DeflectionRow, message: String, label: &str, help: &str| {
+            self.source.error(
+                DataErrorKind::Degenerate,
+                self.source.line_span(row.line),
+                message,
+                label,
+                Some(help.to_owned()),
+            )
+        };
+        let max = rows
+            .iter()
+            .map(|r| r.deflection_m)
+            .fold(f64::NEG_INFINITY, f64::max);
+        if max <= 0.0 {
+            return Err(at(
+                first,
+                format!(
+                    "no reading shows the rail going down under the wheel (the largest \
+                     deflection is {} mm)",
+                    mm(max)
+                ),
+                "first reading",
+                "a track that does not deflect under a wheel has no finite stiffness, so the \
+                 calibration would put every seat at its bound; check the deflection column \
+                 (mm, positive downward)",
+            ));
+        }
+        if rows.len() > 1 && rows.iter().all(|r| r.deflection_m == first.deflection_m) {
+            return Err(at(
+                first,
+                format!("every reading is {} mm", mm(first.deflection_m)),
+                "first reading",
+                "a deflection line falls off away from the load; a constant one carries no \
+                 stiffness information (a stuck dial gauge, or a column filled down)",
+            ));
+        }
+        let mut lines: BTreeMap<(i64, Option<u64>), Vec<&DeflectionRow>> = BTreeMap::new();
+        for r in rows {
+            let key = (r.loaded_seat, r.wheel_load_n.map(f64::to_bits));
+            lines.entry(key).or_default().push(r);
+        }
+        for ((seat, _), line) in &lines {
+            let d0 = line[0].deflection_m;
+            if line.len() >= 3 && line.iter().all(|r| r.deflection_m == d0) {
+                return Err(at(
+                    line[0],
+                    format!(
+                        "the deflection line of loaded seat {seat} reads {} mm at all {} \
+                         offsets",
+                        mm(d0),
+                        line.len()
+                    ),
+                    "first reading of the line",
+                    "a deflection line falls off away from the load; a constant one carries no \
+                     stiffness information (a stuck dial gauge, or a column filled down)",
+                ));
+            }
+        }
+        Ok(())
     }
 }
 
@@ -388,9 +495,12 @@ fn parse_row(
         field(cols.deflection),
     );
     let loaded = integer(src, &f_loaded, LOADED)?;
+    plausible(src, &f_loaded, LOADED, loaded as f64, &SEAT_RANGE)?;
     let measured = integer(src, &f_measured, MEASURED)?;
+    plausible(src, &f_measured, MEASURED, measured as f64, &SEAT_RANGE)?;
     let offset = number(src, &f_offset, OFFSET)?;
     let deflection_mm = number(src, &f_defl, DEFLECTION)?;
+    plausible(src, &f_defl, DEFLECTION, deflection_mm, &DEFLECTION_RANGE)?;
     let wheel_load_n = match cols.wheel_load {
         Some(i) => {
             let f = field(i);
@@ -404,6 +514,7 @@ fn parse_row(
                     Some("the wheel load is in kN, e.g. `100`".into()),
                 ));
             }
+            plausible(src, &f, WHEEL_LOAD, kn, &WHEEL_LOAD_RANGE)?;
             Some(kn * 1e3)
         }
         None => None,
@@ -421,6 +532,7 @@ fn parse_row(
             ),
         ));
     }
+    plausible(src, &f_offset, OFFSET, offset, &OFFSET_RANGE)?;
     if (measured - loaded).rem_euclid(2) != 0 {
         return Err(src.error(
             DataErrorKind::WrongRail,

@@ -49,6 +49,9 @@ pub enum DataErrorKind {
     Unallocated,
     /// A table's rows are not on the step the format requires.
     BadStep,
+    /// Every value is readable and plausible, but together they carry nothing the use needs
+    /// (deflection lines that are all zero or constant cannot be calibrated).
+    Degenerate,
 }
 
 impl DataErrorKind {
@@ -72,6 +75,7 @@ impl DataErrorKind {
             Self::BadValue => "bad_value",
             Self::Unallocated => "unallocated",
             Self::BadStep => "bad_step",
+            Self::Degenerate => "degenerate",
         }
     }
 }

@@ -24,7 +24,7 @@ use serde::Serialize;
 
 use super::error::{DataError, DataErrorKind, Problems};
 use super::source::{Field, Line, SourceText};
-use super::values::number;
+use super::values::{number, plausible, Plausible};
 use crate::report::format::trimmed;
 
 /// The unit of Delta-y and Delta-z in the file.
@@ -132,6 +132,44 @@ pub enum ExcitationError {
 }
 
 const COLUMNS: [&str; 5] = ["s", "Delta-y", "Delta-z", "Delta-phi", "Delta-g"];
+
+/// The plausible ranges of the columns in the file's units (`length` is the unit of Delta-y
+/// and Delta-z).
+fn column_ranges(length: LengthUnit) -> [Plausible; 5] {
+    let per_m = 1.0 / length.to_m();
+    [
+        Plausible {
+            lo: -1e7,
+            hi: 1e7,
+            unit: "m",
+            why: "no line is longer than 10 000 km",
+        },
+        Plausible {
+            lo: -0.2 * per_m,
+            hi: 0.2 * per_m,
+            unit: length.symbol(),
+            why: "lateral irregularity of running track is some mm; 200 mm is no track",
+        },
+        Plausible {
+            lo: -0.2 * per_m,
+            hi: 0.2 * per_m,
+            unit: length.symbol(),
+            why: "vertical irregularity of running track is some mm; 200 mm is no track",
+        },
+        Plausible {
+            lo: -200.0,
+            hi: 200.0,
+            unit: "mrad",
+            why: "cross-level angles stay below some 120 mrad (180 mm cant over 1.5 m)",
+        },
+        Plausible {
+            lo: -100.0,
+            hi: 100.0,
+            unit: "mm",
+            why: "gauge deviations are a few mm; 100 mm drops the wheels between the rails",
+        },
+    ]
+}
 
 /// Writes the table in the MBS excitation format. Rows must be `format.step_m` apart (to 1e-9
 /// m) and every value finite.
@@ -401,10 +439,12 @@ pub fn parse_excitation(
             ));
             continue;
         }
+        let ranges = column_ranges(length_unit);
         let row: Result<Vec<f64>, DataError> = fields
             .iter()
             .zip(COLUMNS)
-            .map(|(f, c)| number(&src, f, c))
+            .zip(&ranges)
+            .map(|((f, c), r)| number(&src, f, c).and_then(|v| plausible(&src, f, c, v, r)))
             .collect();
         let row = match row {
             Ok(r) => r,

@@ -18,7 +18,26 @@ use serde::Serialize;
 
 use super::error::{DataError, DataErrorKind, Problems};
 use super::source::{is_blank, is_comment, split_fields, Field, SourceText};
-use super::values::{closest, integer, number, shorten, uniform_sample_rate};
+use super::values::{
+    closest, integer, number, plausible, plausible_number, shorten, uniform_sample_rate, Plausible,
+};
+
+/// Rail-foot strain, µm/m.
+const STRAIN_RANGE: Plausible = Plausible {
+    lo: -10_000.0,
+    hi: 10_000.0,
+    unit: "µm/m",
+    why: "rail steel yields near 4000 µm/m (σ = ε·E, E = 2.1e5 N/mm²); wheels strain a rail foot \
+          by some hundred µm/m",
+};
+
+/// Position of a gauge along the track, m.
+const GAUGE_POSITION_RANGE: Plausible = Plausible {
+    lo: -1e5,
+    hi: 1e5,
+    unit: "m",
+    why: "a measuring array spans some metres to a few hundred metres of track",
+};
 
 /// A strain record: one time base, one strain series per channel.
 #[derive(Debug, Clone, Serialize)]
@@ -218,7 +237,8 @@ fn parse_record_source(src: SourceText) -> Result<StrainRecord, DataError> {
                 if f.text.is_empty() || f.text.eq_ignore_ascii_case("nan") {
                     return Ok(f64::NAN);
                 }
-                number(&src, f, names.get(i - 1).map_or("?", String::as_str))
+                let column = names.get(i - 1).map_or("?", String::as_str);
+                number(&src, f, column).and_then(|v| plausible(&src, f, column, v, &STRAIN_RANGE))
             })
             .collect();
         let row = match row {
@@ -474,7 +494,8 @@ fn allocation_row(
             Some("write the channel's name as in the record's header".into()),
         ));
     }
-    let position_m = number(src, &get("position_m"), "position_m")?;
+    let position_m =
+        plausible_number(src, &get("position_m"), "position_m", &GAUGE_POSITION_RANGE)?;
     let kind_f = get("kind");
     let kind = match kind_f.text.to_ascii_uppercase().as_str() {
         "D" => GaugeKind::BetweenSleepers,

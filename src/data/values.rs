@@ -103,6 +103,68 @@ pub fn number(src: &SourceText, field: &Field<'_>, column: &str) -> Result<f64, 
     })
 }
 
+/// The plausible range of a data column, in the unit the file writes it in, and where the
+/// range comes from. Readers reject values outside it at their field: a reading of 1e300 mm
+/// is a broken file, not a track. The ranges are generous; they stop nonsense, not unusual
+/// track.
+#[derive(Debug, Clone, Copy)]
+pub struct Plausible {
+    /// Lowest plausible value, in `unit`.
+    pub lo: f64,
+    /// Highest plausible value, in `unit`.
+    pub hi: f64,
+    /// The column's unit as the file writes it (`mm`, `kN`, `m`).
+    pub unit: &'static str,
+    /// Where the range comes from (quoted in the help line).
+    pub why: &'static str,
+}
+
+/// `value`, read from `field` of column `column`, if it lies in `range`; else a diagnostic
+/// at the field with the range and its reason.
+pub fn plausible(
+    src: &SourceText,
+    field: &Field<'_>,
+    column: &str,
+    value: f64,
+    range: &Plausible,
+) -> Result<f64, DataError> {
+    if value >= range.lo && value <= range.hi {
+        return Ok(value);
+    }
+    let show = |x: f64| crate::report::format::significant(x, 6);
+    let unit = if range.unit.is_empty() {
+        String::new()
+    } else {
+        format!(" {}", range.unit)
+    };
+    Err(src.error(
+        DataErrorKind::OutOfRange,
+        field.span(),
+        format!(
+            "`{}` in column `{column}` is not a plausible value",
+            shorten(field.text)
+        ),
+        format!("outside {} … {}{unit}", show(range.lo), show(range.hi)),
+        Some(format!(
+            "`{column}` must lie between {} and {}{unit}: {}",
+            show(range.lo),
+            show(range.hi),
+            range.why
+        )),
+    ))
+}
+
+/// A number from `field` within `range` ([`number`], then [`plausible`]).
+pub fn plausible_number(
+    src: &SourceText,
+    field: &Field<'_>,
+    column: &str,
+    range: &Plausible,
+) -> Result<f64, DataError> {
+    let v = number(src, field, column)?;
+    plausible(src, field, column, v, range)
+}
+
 /// A whole number from `field`, or a diagnostic naming the column.
 pub fn integer(src: &SourceText, field: &Field<'_>, column: &str) -> Result<i64, DataError> {
     parse_integer(field.text).map_err(|(msg, help)| {

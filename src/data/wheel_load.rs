@@ -13,7 +13,16 @@ use serde::Serialize;
 
 use super::error::{DataError, DataErrorKind, Problems};
 use super::source::{is_blank, is_comment, split_fields, Field, SourceText};
-use super::values::{closest, number, shorten, uniform_sample_rate};
+use super::values::{closest, number, plausible, shorten, uniform_sample_rate, Plausible};
+
+/// A measured wheel load, kN (compression positive).
+const LOAD_RANGE: Plausible = Plausible {
+    lo: -200.0,
+    hi: 2000.0,
+    unit: "kN",
+    why: "dynamic wheel loads reach 2–4 times the static load (some 500 kN under wheel \
+          flats); a filtered series may dip slightly below zero where a wheel lifts",
+};
 
 /// One wheel's load series from a file.
 #[derive(Debug, Clone, Serialize)]
@@ -84,7 +93,8 @@ fn parse(src: SourceText, wheel: &str, filtered: bool) -> Result<WheelLoadData, 
         let (Some(tf), Some(vf)) = (fields.first(), fields.get(*col)) else {
             continue;
         };
-        let (ti, vi) = match (number(&src, tf, "t_s"), number(&src, vf, name)) {
+        let kn = number(&src, vf, name).and_then(|v| plausible(&src, vf, name, v, &LOAD_RANGE));
+        let (ti, vi) = match (number(&src, tf, "t_s"), kn) {
             (Ok(a), Ok(b)) => (a, b),
             (Err(e), _) | (_, Err(e)) => {
                 problems.push(e);

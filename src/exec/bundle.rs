@@ -1,19 +1,39 @@
 //! From a checked file to a report bundle: plan every scenario and study, run the plans and
 //! the loops, and assemble the [`Bundle`] (the caller writes it with [`crate::report::write_bundle`]).
 
-use super::runner::run_plan;
+use super::progress::Progress;
+use super::runner::{check_sections, run_plan};
 use super::study;
 use super::{ExecError, Outcome};
+use crate::diag::Diagnostic;
 use crate::ir;
 use crate::plan::{plan_scenario, plan_study};
 use crate::report::{Bundle, Manifest, Section};
 use std::collections::BTreeSet;
 use std::path::Path;
 
+/// A built bundle and the warnings of its stages (also listed in the bundle's "Warnings"
+/// section), for the CLI to print with their spans.
+#[derive(Debug)]
+pub struct Built {
+    /// The bundle, ready to write.
+    pub bundle: Bundle,
+    /// Every stage's warnings in stage order, duplicates removed (see [`StageCtx::warn`]).
+    ///
+    /// [`StageCtx::warn`]: super::StageCtx::warn
+    pub warnings: Vec<Diagnostic>,
+}
+
 /// Runs every scenario and study of `module` (in declaration order: scenarios first, then
 /// studies) and assembles the bundle. `source_text` is the file as written; the manifest
-/// records its canonical (formatted) form and sha256.
+/// records its canonical (formatted) form and sha256. The stages' warnings are in the
+/// bundle's "Warnings" section; [`build`] also returns them.
 pub fn build_bundle(module: &ir::Module, source_text: &str) -> Result<Bundle, ExecError> {
+    build(module, source_text).map(|b| b.bundle)
+}
+
+/// [`build_bundle`], with the stages' warnings.
+pub fn build(module: &ir::Module, source_text: &str) -> Result<Built, ExecError> {
     let canonical =
         crate::syntax::format_source(source_text).unwrap_or_else(|_| source_text.to_string());
     let name = Path::new(&module.file)
@@ -54,6 +74,7 @@ pub fn build_bundle(module: &ir::Module, source_text: &str) -> Result<Bundle, Ex
         let scenarios: Vec<&ir::Scenario> = st.runs.iter().map(|r| &r.scenario).collect();
         let r = run_plan(&plan, &scenarios)?;
         let summary = study::sections(st, &plan, &r.outputs)?;
+        check_sections(st.span, &format!("study `{}`", st.name), &summary.sections)?;
         bundle_sections.push(
             Section::new(format!("Study `{}`", st.name)).paragraph(format!(
                 "{} runs, {} stages after sharing identical work.",
@@ -68,7 +89,10 @@ pub fn build_bundle(module: &ir::Module, source_text: &str) -> Result<Bundle, Ex
     }
 
     for l in &module.loops {
+        let shown = Progress::start(format!("loop `{}`", l.name), 0, "");
         let r = super::closed_loop::run_closed_loop(l)?;
+        shown.finish();
+        check_sections(l.span, &format!("loop `{}`", l.name), &r.sections)?;
         let mut secs = r.sections;
         disambiguate(&mut secs, &bundle_sections, &l.name);
         bundle_sections.extend(secs);
@@ -93,7 +117,11 @@ pub fn build_bundle(module: &ir::Module, source_text: &str) -> Result<Bundle, Ex
         manifest.add_settings(n.clone(), v.clone());
     }
     let mut bundle = Bundle::new(format!("dvti report: {name}"), manifest);
-    bundle.sections = bundle_sections;
+    let warnings = std::mem::take(&mut all.ctx.warnings);
+    if !warnings.is_empty() {
+        bundle.sections.push(warnings_section(&warnings));
+    }
+    bundle.sections.extend(bundle_sections);
     let mut names = BTreeSet::new();
     for (n, v) in all.data {
         // Identical shared stages may report the same data set twice; keep the first.
@@ -114,7 +142,22 @@ pub fn build_bundle(module: &ir::Module, source_text: &str) -> Result<Bundle, Ex
         bundle.timing.push(stage.clone(), *wall);
     }
     bundle.timing.total_s = t0.elapsed().as_secs_f64();
-    Ok(bundle)
+    Ok(Built { bundle, warnings })
+}
+
+/// The "Warnings" section: one paragraph per warning (message and help), first in the
+/// report so that nobody reads the tables without them.
+fn warnings_section(warnings: &[Diagnostic]) -> Section {
+    let mut s = Section::new("Warnings").paragraph(format!(
+        "The run adjusted {} declared value{} (also printed by `dvti run`):",
+        warnings.len(),
+        if warnings.len() == 1 { "" } else { "s" }
+    ));
+    for w in warnings {
+        let help = w.help.as_deref().map_or(String::new(), |h| format!(" {h}"));
+        s = s.paragraph(format!("Warning `{}`: {}.{help}", w.code, w.message));
+    }
+    s
 }
 
 /// Two scenarios of one file may report the same track (e.g. calibrated two ways): prefix a

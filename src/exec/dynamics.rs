@@ -24,7 +24,6 @@ pub mod export;
 pub mod frame;
 pub mod modes;
 pub mod post;
-pub mod progress;
 pub mod report;
 pub mod setup;
 pub mod simulate;

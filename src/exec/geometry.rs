@@ -14,12 +14,13 @@
 //!
 //! [`DataError`]: crate::data::DataError
 
-mod files;
+pub(crate) mod files;
 mod provenance;
 pub mod report;
 
 use super::{check_finite, ExecError, StageCtx};
 use crate::data::wagon::WagonChannel;
+use crate::diag::Diagnostic;
 use crate::ir::{Band, Geometry, GeometryKind, Spectrum};
 use crate::report::format::significant;
 use crate::syntax::Span;
@@ -245,6 +246,9 @@ fn eval(
                 profiles.push(eval(part, ctx, steps)?);
             }
             let (p, resampled) = sum(&profiles, span)?;
+            if let Some(w) = sum_cut_warning(&profiles, &p, g) {
+                ctx.warn(w);
+            }
             steps.push(SourceStep::Sum {
                 parts: profiles.len(),
                 resampled,
@@ -374,6 +378,42 @@ const GRID_TOL: f64 = 1e-9;
 /// Sum on a common grid. Sources on one grid are added directly; otherwise each is linearly
 /// resampled onto the finest step over the common overlap (the finest step, so no source is
 /// decimated and aliased). Returns the sum and whether resampling was needed.
+/// The warning for a sum whose sources reach beyond the stretch they all cover: the sum
+/// keeps only that stretch.
+fn sum_cut_warning(parts: &[Profile], sum: &Profile, g: &Geometry) -> Option<Diagnostic> {
+    let tol = 0.5 * sum.step_m;
+    let cut: Vec<String> = parts
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| p.start_m < sum.start_m - tol || p.end_m() > sum.end_m() + tol)
+        .map(|(k, p)| {
+            format!(
+                "source {} covers {} … {} m",
+                k + 1,
+                significant(p.start_m, 6),
+                significant(p.end_m(), 6)
+            )
+        })
+        .collect();
+    if cut.is_empty() {
+        return None;
+    }
+    Some(
+        Diagnostic::warning(
+            "clamped",
+            format!(
+                "the sum keeps {} … {} m, the stretch every source covers ({}); the rest \
+                 is dropped",
+                significant(sum.start_m, 6),
+                significant(sum.end_m(), 6),
+                cut.join(", ")
+            ),
+        )
+        .with_label(g.span, "sources of different extent")
+        .with_help("cut the sources to a common stretch (`cut(source, from, to)`) to say so"),
+    )
+}
+
 fn sum(parts: &[Profile], span: Span) -> Result<(Profile, bool), ExecError> {
     let Some(first) = parts.first() else {
         return Err(ExecError::at(

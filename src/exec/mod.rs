@@ -19,6 +19,8 @@ pub mod closed_form;
 pub mod closed_loop;
 pub mod dynamics;
 pub mod geometry;
+pub mod inputs;
+pub mod progress;
 pub mod runner;
 pub mod stiffness;
 pub mod study;
@@ -27,12 +29,20 @@ mod error;
 pub mod fields;
 pub use error::ExecError;
 
+use crate::diag::Diagnostic;
 use crate::report::Section;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
-/// What one stage used, for the manifest. Collected per stage (stages may run in parallel)
-/// and merged in stage order, so the manifest does not depend on scheduling.
+/// What one stage used, for the manifest, and what it warns about. Collected per stage
+/// (stages may run in parallel) and merged in stage order, so neither the manifest nor the
+/// warnings depend on scheduling.
+///
+/// Warnings are the exec-time warning channel: a stage that adjusts a declared value (keeps
+/// fewer track modes than asked for, lets seats stop at a calibration bound, …) records a
+/// [`Diagnostic::warning`] labelled at the field ([`StageCtx::warn`]). The CLI prints them
+/// with the check diagnostics' renderer and the bundle lists them in its "Warnings" section
+/// ([`bundle::build`]).
 #[derive(Debug, Clone, Default)]
 pub struct StageCtx {
     /// Data files read: (path as written in the scenario, path opened).
@@ -41,6 +51,11 @@ pub struct StageCtx {
     pub seeds: Vec<(String, u64)>,
     /// Solver settings: (name, JSON).
     pub settings: Vec<(String, serde_json::Value)>,
+    /// Warnings, in the order the stage raised them.
+    pub warnings: Vec<Diagnostic>,
+    /// Where the stage shows how far it is (inert unless the runner shows its progress; see
+    /// [`progress`]). Never part of the manifest or the bundle.
+    pub progress: progress::ProgressHandle,
 }
 
 impl StageCtx {
@@ -60,11 +75,23 @@ impl StageCtx {
         self.settings.push((name.into(), v));
     }
 
+    /// Records a warning: `d` should be a [`Diagnostic::warning`] labelled at the field it is
+    /// about (`ir_struct.span_of("field")`), its help line saying what was done instead.
+    /// A warning equal to one already recorded (a stage shared by study runs) is kept once.
+    pub fn warn(&mut self, d: Diagnostic) {
+        if !self.warnings.contains(&d) {
+            self.warnings.push(d);
+        }
+    }
+
     /// Appends another stage's records.
     pub fn merge(&mut self, other: StageCtx) {
         self.inputs.extend(other.inputs);
         self.seeds.extend(other.seeds);
         self.settings.extend(other.settings);
+        for w in other.warnings {
+            self.warn(w);
+        }
     }
 }
 

@@ -1,6 +1,7 @@
 //! Runs a plan: every stage in dependency order, study simulations in parallel.
 
 use super::dynamics::{self, DynOutput};
+use super::progress::Progress;
 use super::stiffness::{self, StiffnessResult};
 use super::{closed_form, geometry, ExecError, Outcome, StageCtx};
 use crate::ir;
@@ -59,6 +60,13 @@ fn run_stage(
     let stage = &plan.stages[id];
     let t0 = Instant::now();
     let mut ctx = StageCtx::default();
+    // Simulations are counted by the sweep's progress (run_plan); every other stage shows its
+    // own once it runs for a while.
+    let shown = (!matches!(stage.kind, StageKind::Simulate(_)))
+        .then(|| Progress::start(format!("stage `{}`", stage.label), 0, ""));
+    if let Some(p) = &shown {
+        ctx.progress = p.handle();
+    }
     let mut sections = Vec::new();
     let mut data = Vec::new();
     let mut exports = Vec::new();
@@ -122,6 +130,8 @@ fn run_stage(
             StageOutput::Dyn(Arc::new(r))
         }
     };
+    check_sections(stage.span, &format!("stage `{}`", stage.label), &sections)?;
+    drop(shown);
     Ok(Done {
         output,
         sections,
@@ -130,6 +140,28 @@ fn run_stage(
         ctx,
         wall: t0.elapsed(),
     })
+}
+
+/// Refuses the report of a stage (`what`, e.g. "stage `fem-track t`", declared at `span`)
+/// when a table holds NaN or infinity: such a value is a failure of the stage, never a
+/// result (the bundle writer checks again, [`crate::report::Table::validate`]).
+pub fn check_sections(
+    span: crate::syntax::Span,
+    what: &str,
+    sections: &[Section],
+) -> Result<(), ExecError> {
+    for t in sections.iter().flat_map(|s| &s.tables) {
+        if let Err(e) = t.check_finite() {
+            return Err(ExecError::at(
+                span,
+                "non_finite",
+                format!("{what} produced a non-finite result: {e}"),
+                "the inputs of this declaration drive the solver outside what it can represent; \
+                 check its values and data",
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The scenario each stage belongs to (the first that uses it), for its report options.
@@ -175,20 +207,23 @@ pub fn run_plan(plan: &Plan, scenarios: &[&ir::Scenario]) -> Result<PlanResult, 
         done[i] = Some(d);
     }
     let sims: Vec<usize> = (0..n).filter(|&i| is_sim(i)).collect();
-    let bar = dynamics::progress::sweep_bar(sims.len(), &plan.name);
+    let sweep = (!sims.is_empty()).then(|| {
+        Progress::start(
+            format!("simulating `{}`", plan.name),
+            sims.len() as u64,
+            "runs",
+        )
+    });
+    let counter = sweep.as_ref().map(Progress::handle).unwrap_or_default();
     let results: Vec<Result<Done, ExecError>> = sims
         .par_iter()
         .map(|&i| {
             let r = run_stage(plan, i, &outputs, owner[i]);
-            if let Some(b) = &bar {
-                b.inc(1);
-            }
+            counter.inc(1);
             r
         })
         .collect();
-    if let Some(b) = bar {
-        b.finish_and_clear();
-    }
+    drop(sweep);
     for (i, r) in sims.into_iter().zip(results) {
         let d = r?;
         outputs[i] = d.output.clone();

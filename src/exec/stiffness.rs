@@ -34,8 +34,9 @@ pub use stand_in::StandIn;
 use super::{ExecError, StageCtx};
 use crate::ir::{self, Report, StiffnessKind};
 use crate::report::Section;
-use dvti_fem::calibrate::dissertation::{calibrate_dissertation, DissertationParams};
-use dvti_fem::calibrate::least_squares::{calibrate_least_squares, LeastSquaresParams};
+use dvti_fem::calibrate::dissertation::{calibrate_dissertation_observed, DissertationParams};
+use dvti_fem::calibrate::least_squares::{calibrate_least_squares_observed, LeastSquaresParams};
+use dvti_fem::calibrate::CalibrationProgress;
 use dvti_fem::{CalibratedLayer, Calibration, CalibrationSetup};
 
 /// Everything the stiffness stage produced for one track.
@@ -228,6 +229,15 @@ fn calibrate(
 ) -> Result<(Calibration, Option<String>), ExecError> {
     let name = format!("stiffness.{}.calibration", track.name);
     let mut note = None;
+    let progress = ctx.progress.clone();
+    let mut observe = |p: CalibrationProgress| {
+        progress.set_total(p.max_steps as u64);
+        progress.set_position(p.step as u64);
+        progress.set_message(format!(
+            "calibration steps, RMS residual {} mm",
+            crate::report::format::significant(p.rms * 1e3, 3)
+        ));
+    };
     let result = match &track.calibration {
         Some(ir::Calibration::Dissertation {
             tolerance,
@@ -239,7 +249,7 @@ fn calibrate(
                 ..DissertationParams::default()
             };
             ctx.settings(name, &params);
-            calibrate_dissertation(&measured.data, setup, &params)
+            calibrate_dissertation_observed(&measured.data, setup, &params, &mut observe)
         }
         other => {
             let mut params = LeastSquaresParams::default();
@@ -260,7 +270,7 @@ fn calibrate(
                 );
             }
             ctx.settings(name, &params);
-            calibrate_least_squares(&measured.data, setup, &params)
+            calibrate_least_squares_observed(&measured.data, setup, &params, &mut observe)
         }
     };
     let calibration = result.map_err(|e| measured.fem_error(e, span, "calibration"))?;
@@ -270,7 +280,40 @@ fn calibrate(
         .map(|s| s.layer_stiffness)
         .collect();
     super::check_finite(&k, "stiffness", "the calibrated seat stiffness", span)?;
+    let rms: Vec<f64> = calibration.history.iter().map(|h| h.rms).collect();
+    super::check_finite(&rms, "stiffness", "the calibration's RMS residuals", span)?;
+    super::check_finite(
+        &[calibration.rms_residual, calibration.max_abs_residual],
+        "stiffness",
+        "the calibration's residuals",
+        span,
+    )?;
+    let at_bound = calibration.flagged_seats();
+    if !at_bound.is_empty() {
+        ctx.warn(seats_at_bound(track, &at_bound, calibration.seats.len()));
+    }
     Ok((calibration, note))
+}
+
+/// The warning for seats the calibrator stopped at a stiffness bound: their stiffness is the
+/// bound, not a value the data determine.
+fn seats_at_bound(track: &ir::Track, seats: &[i64], of: usize) -> crate::diag::Diagnostic {
+    let list: Vec<String> = seats.iter().map(i64::to_string).collect();
+    crate::diag::Diagnostic::warning(
+        "clamped",
+        format!(
+            "the calibration of track `{}` stopped {} of {of} seats at a stiffness bound \
+             (seats {}): their stiffness is the bound, not a value the data determine",
+            track.name,
+            seats.len(),
+            list.join(", ")
+        ),
+    )
+    .with_label(track.span_of("stiffness"), "these readings")
+    .with_help(
+        "check the readings of these seats (a bound usually means a measurement error), or \
+             remove them",
+    )
 }
 
 /// What the loop needs of a track with a Benkelman source: the measured lines, the

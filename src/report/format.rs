@@ -19,12 +19,21 @@ fn non_finite(x: f64) -> Option<&'static str> {
     }
 }
 
+/// Magnitude from which [`fixed`] writes `e` notation: an f64 holds 15–17 significant
+/// digits, so the integer digits of larger values are noise (and 1e300 would be a 301-digit
+/// cell).
+pub const FIXED_LIMIT: f64 = 1e15;
+
 /// `x` with exactly `decimals` decimals, correctly rounded from its exact binary value (exact
 /// ties go to even: `0.125` → `0.12`); a value that rounds to zero is written without a sign
-/// (`-0.004` with 2 decimals → `0.00`).
+/// (`-0.004` with 2 decimals → `0.00`). A magnitude of [`FIXED_LIMIT`] or more is written in
+/// `e` notation with 6 significant digits (`1.23457e20`).
 pub fn fixed(x: f64, decimals: usize) -> String {
     if let Some(s) = non_finite(x) {
         return s.to_owned();
+    }
+    if x.abs() >= FIXED_LIMIT {
+        return significant(x, 6);
     }
     let s = format!("{x:.decimals$}");
     match s.strip_prefix('-') {

@@ -61,6 +61,21 @@ pub enum ReportError {
         /// The id.
         id: String,
     },
+    /// A table holds a NaN or an infinity (a result that is not a number must never be
+    /// written as one).
+    #[error(
+        "table `{id}`, row {row}, column `{column}`: the value is {value}, not a finite number"
+    )]
+    NonFinite {
+        /// The table id.
+        id: String,
+        /// 1-based row.
+        row: usize,
+        /// Column heading.
+        column: String,
+        /// `NaN`, `inf` or `-inf`.
+        value: String,
+    },
     /// A table's rows do not fit its columns.
     #[error("table `{id}`: {reason}")]
     TableShape {

@@ -129,6 +129,22 @@ impl Cell {
     pub fn is_number(&self) -> bool {
         matches!(self, Self::Number { .. })
     }
+
+    /// The non-finite value this cell holds, as written (`NaN`, `inf`, `-inf`): a number
+    /// cell that is not finite, or a text cell with such a word (a number formatted into a
+    /// text, e.g. `0.5 … NaN mm`).
+    pub fn non_finite(&self) -> Option<String> {
+        match self {
+            Self::Number { value, .. } if !value.is_finite() => {
+                Some(super::format::fixed(*value, 0))
+            }
+            Self::Text(s) => s
+                .split(|c: char| c.is_whitespace() || matches!(c, ',' | ';' | '(' | ')' | '/'))
+                .find(|w| matches!(*w, "NaN" | "inf" | "-inf" | "+inf"))
+                .map(str::to_owned),
+            _ => None,
+        }
+    }
 }
 
 /// A table: an id (its CSV file name), a caption, columns with units, and rows.
@@ -170,7 +186,26 @@ impl Table {
         self
     }
 
-    /// Checks the id and that every row has one cell per column.
+    /// The first cell that holds a non-finite value: a result table must never show NaN
+    /// or infinity as if it were a result.
+    pub fn check_finite(&self) -> Result<(), ReportError> {
+        for (i, row) in self.rows.iter().enumerate() {
+            for (cell, col) in row.iter().zip(&self.columns) {
+                if let Some(value) = cell.non_finite() {
+                    return Err(ReportError::NonFinite {
+                        id: self.id.clone(),
+                        row: i + 1,
+                        column: col.heading(),
+                        value,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks the id, that every row has one cell per column, and that no cell is
+    /// non-finite ([`Table::check_finite`]).
     pub fn validate(&self) -> Result<(), ReportError> {
         check_id("table", &self.id)?;
         if self.columns.is_empty() {
@@ -192,7 +227,7 @@ impl Table {
                 });
             }
         }
-        Ok(())
+        self.check_finite()
     }
 }
 

@@ -3,7 +3,59 @@
 use super::{fold, Radius, WagonChannel, WagonData, WagonHeader};
 use crate::data::error::{DataError, DataErrorKind, Problems};
 use crate::data::source::{is_blank, split_fields, Field, Line, SourceText};
-use crate::data::values::{closest, integer, number, shorten};
+use crate::data::values::{closest, integer, number, plausible, shorten, Plausible};
+
+/// The plausible range of a channel, in the unit the wagon writes it (mm, ‰ for the gradient).
+fn channel_range(ch: WagonChannel) -> Plausible {
+    let r =
+        |lo: f64, hi: f64, unit: &'static str, why: &'static str| Plausible { lo, hi, unit, why };
+    match ch {
+        WagonChannel::A1 | WagonChannel::A2 => r(
+            -200.0,
+            200.0,
+            "mm",
+            "vertical chord measures of running track are some mm (the sample export: -29.5 … 30.5 mm)",
+        ),
+        WagonChannel::Pfeilhoehe => r(
+            -1000.0,
+            1000.0,
+            "mm",
+            "the horizontal versine of a 10 m chord is 125 mm in a 100 m curve, the sharpest of main lines",
+        ),
+        WagonChannel::Spur => r(
+            500.0,
+            2000.0,
+            "mm",
+            "track gauges run from 600 mm (field railways) to 1676 mm (Indian broad gauge)",
+        ),
+        WagonChannel::Querhoehe => r(
+            -300.0,
+            300.0,
+            "mm",
+            "cant is limited to some 180 mm",
+        ),
+        WagonChannel::Verwindung => r(
+            -100.0,
+            100.0,
+            "mm",
+            "twist over the wagon's base is a few mm; 100 mm derails any vehicle",
+        ),
+        WagonChannel::Gradient => r(
+            -500.0,
+            500.0,
+            "‰",
+            "adhesion railways climb at most about 120 ‰, rack railways up to 480 ‰",
+        ),
+    }
+}
+
+/// Running distance, m.
+const POSITION_RANGE: Plausible = Plausible {
+    lo: -1e7,
+    hi: 1e7,
+    unit: "m",
+    why: "no line is longer than 10 000 km",
+};
 
 /// `;` when the line has one, else a tab, else none (a single field).
 fn separator(text: &str) -> char {
@@ -411,6 +463,7 @@ fn parse_data_row(
     if let Some(f) = pos_index.and_then(|k| fields.get(k + 1)) {
         // Position first, so the position sequence survives a bad value elsewhere in the row.
         position = number(src, f, "Position")?;
+        plausible(src, f, "Position", position, &POSITION_RANGE)?;
     }
     for (col, field) in layout.columns.iter().zip(&fields[1..]) {
         match *col {
@@ -418,6 +471,7 @@ fn parse_data_row(
             Col::Radius => radius = Radius::parse(field.text),
             Col::Channel(ch) => {
                 let v = number(src, field, col_name(*col))?;
+                plausible(src, field, col_name(*col), v, &channel_range(ch))?;
                 // ‰ → m/m for the gradient, mm → m for everything else.
                 let idx = WagonChannel::ALL.iter().position(|c| *c == ch).unwrap_or(0);
                 values[idx] = v * 1e-3;

@@ -6,7 +6,7 @@
 mod dynamic;
 pub mod dynamic_report;
 pub mod report;
-mod run;
+pub(crate) mod run;
 mod tables;
 
 pub use run::run_closed_loop;

@@ -37,6 +37,9 @@ fn deflection_loop(l: &ClosedLoop, track: &crate::ir::Track) -> Result<Outcome, 
             "give the measurement: `measured = benkelman(\"lines.csv\", wheel_load = 85 kN)`",
         ));
     };
+    if let Some(w) = folds_warning(l, measured.data.n_rail_seats()) {
+        ctx.warn(w);
+    }
     let candidates: Vec<Candidate> = l.candidates.iter().map(|e| e.candidate.clone()).collect();
     let params = LoopParams {
         noise: NoiseModel {
@@ -109,6 +112,24 @@ fn deflection_loop(l: &ClosedLoop, track: &crate::ir::Track) -> Result<Outcome, 
         data: vec![(format!("{id}_loop"), data)],
         ctx,
         timing: vec![(format!("loop {}", l.name), wall)],
+    })
+}
+
+/// The warning for a deflection loop with more folds than the section has seats: the
+/// cross-validation deals the loaded seats to at most one fold per seat (at least two).
+pub(crate) fn folds_warning(l: &ClosedLoop, seats: usize) -> Option<crate::diag::Diagnostic> {
+    let used = l.folds.min(seats).max(2);
+    (used < l.folds).then(|| {
+        crate::diag::Diagnostic::warning(
+            "clamped",
+            format!(
+                "loop `{}` asks for {} folds, but its section has {seats} seats to deal to \
+                 them; {used} folds are used",
+                l.name, l.folds
+            ),
+        )
+        .with_label(l.span_of("folds"), format!("{used} folds are used"))
+        .with_help(format!("write `folds = {used}` or fewer"))
     })
 }
 

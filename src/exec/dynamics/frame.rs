@@ -96,8 +96,8 @@ pub fn run_frame(
             let available = p1 - LEAD - front - start;
             let distance = run.unwrap_or(available);
             if distance > available + 1e-9 {
-                return Err(ExecError::at(
-                    sc.span,
+                return Err(ExecError::field(
+                    sc.span_of("run_length"),
                     "run_too_long",
                     format!(
                         "scenario `{}`: a {distance:.1} m run of a vehicle {:.2} m long needs \
@@ -132,8 +132,8 @@ pub fn run_frame(
         }
     };
     if distance <= skip_start + skip_end {
-        return Err(ExecError::at(
-            sc.span,
+        return Err(ExecError::field(
+            sc.span_of("run_length"),
             "run_too_short",
             format!(
                 "scenario `{}`: the {distance:.1} m run leaves nothing after skipping the first \

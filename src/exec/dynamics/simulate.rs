@@ -21,10 +21,12 @@ use super::setup::{cosim_setup, CosimSetup};
 use super::track::spacing_of;
 use super::vehicle::vehicle_error;
 use super::{file_id, modes_for, report, DynOutput};
+use crate::diag::Diagnostic;
 use crate::exec::runner::StageOutput;
 use crate::exec::{check_finite, ExecError, StageCtx};
 use crate::ir;
 use crate::plan::Plan;
+use crate::report::format::significant;
 use dvti_dyn::{
     simulate, ContactLoss, CosimStats, DynError, PostParams, WheelHistory, WheelStatistics,
 };
@@ -180,6 +182,31 @@ pub(super) fn step_grid(dt_max: f64, rate: Option<f64>, declared: bool) -> (f64,
     }
 }
 
+/// The warning for a declared output rate that is not a whole fraction of the declared
+/// integration rate: the outputs are decimated to the nearest rate that is.
+fn output_rate_warning(sc: &ir::Scenario, asked: f64, realised: f64, dt: f64) -> Diagnostic {
+    Diagnostic::warning(
+        "clamped",
+        format!(
+            "scenario `{}`: `simulation_frequency` = {} Hz is not a whole fraction of the \
+             integration rate {} Hz (time_step = {} ms); the outputs are sampled at {} Hz",
+            sc.name,
+            significant(asked, 6),
+            significant(1.0 / dt, 6),
+            significant(dt * 1e3, 6),
+            significant(realised, 6)
+        ),
+    )
+    .with_label(
+        sc.span_of("simulation_frequency"),
+        format!("{} Hz is used", significant(realised, 6)),
+    )
+    .with_help(format!(
+        "write `simulation_frequency = {} Hz`, or leave out `time_step` so the step fits the rate",
+        significant(realised, 6)
+    ))
+}
+
 /// A dynamics error of the run as a diagnostic at the scenario.
 fn sim_error(sc: &ir::Scenario, v: &ir::Vehicle, e: DynError) -> ExecError {
     let stage = format!("simulate {}", sc.name);
@@ -229,6 +256,12 @@ pub fn run(
         ..
     } = setup;
     let frame = *frame;
+    if let (Some(f), Some(_), false) = (sc.simulation_frequency, declared, quasi) {
+        let realised = 1.0 / (dt * n_dec as f64);
+        if (realised - f).abs() > 1e-9 * f {
+            ctx.warn(output_rate_warning(sc, f, realised, dt));
+        }
+    }
     let params_for = |dt: f64| setup.params(dt);
     let mut replaced = None;
     let mut params = params_for(dt);

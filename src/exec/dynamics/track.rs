@@ -12,6 +12,7 @@
 use super::frame::{run_frame, RunFrame};
 use super::vehicle::convert;
 use super::{consumers, file_id, reports_of, wants, DynOutput};
+use crate::diag::Diagnostic;
 use crate::exec::runner::StageOutput;
 use crate::exec::stiffness::{fem_rail, seat_template, StiffnessResult, DEFAULT_OVERHANG};
 use crate::exec::{fields, ExecError, StageCtx};
@@ -174,6 +175,11 @@ pub fn run(
             .map(|(_, s)| *s)
             .find(|s| names.contains(&s.name));
         let built = build(track_ir, sc, &res, tp, range, params, names, stage.span)?;
+        if built.stats.n_modes < modes {
+            for (_, sc) in users.iter().filter(|(_, s)| built.users.contains(&s.name)) {
+                ctx.warn(fewer_modes(sc, modes, &built));
+            }
+        }
         out.tracks.push(Arc::new(built));
     }
     if wants(&reports_of(&users), ir::Report::TrackModes) && plan.runs.is_empty() {
@@ -251,6 +257,23 @@ fn build(
         seat_x: report.seat_x,
         model: Arc::new(TrackModel::Modal(modal)),
     })
+}
+
+/// The warning for a scenario that asks for more track modes than its modal track has.
+fn fewer_modes(sc: &ir::Scenario, asked: usize, b: &BuiltTrack) -> Diagnostic {
+    let kept = b.stats.n_modes;
+    Diagnostic::warning(
+        "clamped",
+        format!(
+            "scenario `{}` asks for {asked} track modes, but the modal track of `{}` has only \
+             {kept} ({} seats over {:.1} … {:.1} m, one mode per seat); {kept} are used",
+            sc.name, b.track, b.seats, b.range.0, b.range.1
+        ),
+    )
+    .with_label(sc.span_of("track_modes"), format!("{kept} modes are used"))
+    .with_help(format!(
+        "write `track_modes = {kept}` (or fewer) so the scenario says what is computed"
+    ))
 }
 
 fn plot_err(span: crate::syntax::Span) -> impl Fn(crate::report::plot::PlotError) -> ExecError {

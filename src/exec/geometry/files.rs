@@ -9,8 +9,8 @@
 //! content at wavelengths of tens of metres, which the band limit only partly removes.
 
 use super::{finite, signal_error, wavelength_band, SourceStep};
-use crate::data::excitation::{parse_excitation, LengthUnit};
-use crate::data::wagon::{read_wagon, WagonChannel};
+use crate::data::excitation::{parse_excitation, ExcitationFile, LengthUnit};
+use crate::data::wagon::{read_wagon, WagonChannel, WagonData};
 use crate::data::{DataError, DataErrorKind, SourceText};
 use crate::exec::{ExecError, StageCtx};
 use crate::ir::{Band, Chord, DataFile};
@@ -113,6 +113,40 @@ fn step_error(
     }
 }
 
+/// Reads a wagon export and the uniform step of its positions: the reading half of
+/// [`wagon`], which `dvti check` runs too (the same diagnostics as `dvti run`).
+pub(crate) fn read_wagon_file(file: &DataFile) -> Result<(WagonData, f64), ExecError> {
+    let data = read_wagon(&file.path)?;
+    let step = uniform_step(&data.position_m).map_err(|p| {
+        step_error(
+            &file.path,
+            p,
+            |_, k| data.line.get(k).copied(),
+            &data.position_m,
+        )
+    })?;
+    Ok((data, step))
+}
+
+/// Reads an MBS excitation table and the uniform step of its rows: the reading half of
+/// [`excitation`], which `dvti check` runs too.
+pub(crate) fn read_excitation_file(file: &DataFile) -> Result<(ExcitationFile, f64), ExecError> {
+    let name = file.path.display().to_string();
+    let bytes = std::fs::read(&file.path).map_err(|e| {
+        DataError::without_location(
+            DataErrorKind::Io,
+            name.clone(),
+            format!("cannot read the file: {e}"),
+            Some("check the path; relative paths are taken from the scenario file".into()),
+        )
+    })?;
+    let ex = parse_excitation(&name, &bytes, Some(LengthUnit::Mm))?;
+    let t = &ex.table;
+    let step =
+        uniform_step(&t.s_m).map_err(|p| step_error(&file.path, p, excitation_row_line, &t.s_m))?;
+    Ok((ex, step))
+}
+
 /// A track-recording-wagon chord channel, inverted to absolute geometry and band-limited.
 pub(super) fn wagon(
     file: &DataFile,
@@ -134,16 +168,8 @@ pub(super) fn wagon(
             ))
         }
     };
-    let data = read_wagon(&file.path)?;
+    let (data, step) = read_wagon_file(file)?;
     ctx.input(&file.written, &file.path);
-    let step = uniform_step(&data.position_m).map_err(|p| {
-        step_error(
-            &file.path,
-            p,
-            |_, k| data.line.get(k).copied(),
-            &data.position_m,
-        )
-    })?;
     let what = format!("geometry `wagon` ({channel} of `{}`)", file.written);
     let versine = Profile::new(data.position_m[0], step, data.channel(ch).to_vec())
         .map_err(|e| signal_error(span, &what, e))?;
@@ -209,20 +235,9 @@ pub(super) fn excitation(
     ctx: &mut StageCtx,
     steps: &mut Vec<SourceStep>,
 ) -> Result<Profile, ExecError> {
-    let name = file.path.display().to_string();
-    let bytes = std::fs::read(&file.path).map_err(|e| {
-        DataError::without_location(
-            DataErrorKind::Io,
-            name.clone(),
-            format!("cannot read the file: {e}"),
-            Some("check the path; relative paths are taken from the scenario file".into()),
-        )
-    })?;
-    let ex = parse_excitation(&name, &bytes, Some(LengthUnit::Mm))?;
+    let (ex, step) = read_excitation_file(file)?;
     ctx.input(&file.written, &file.path);
     let t = &ex.table;
-    let step =
-        uniform_step(&t.s_m).map_err(|p| step_error(&file.path, p, excitation_row_line, &t.s_m))?;
     let what = format!("geometry `excitation` (`{}`)", file.written);
     let p = Profile::new(t.s_m[0], step, t.vertical_m.clone())
         .map_err(|e| signal_error(span, &what, e))?;

@@ -108,6 +108,7 @@ pub fn read(
     ctx.input(&file.written, &file.path);
     let data = read_benkelman(&file.path)?;
     let rows = data.rows_at_load(wheel_load)?;
+    data.check_calibratable(&rows)?;
     let spacing = convert::uniform_spacing(track)?;
     let points = rows
         .iter()

@@ -7,6 +7,7 @@
 mod analysis;
 mod closed_loop;
 mod geometry;
+mod ranges;
 mod scenario;
 mod track;
 mod vehicle;
@@ -130,7 +131,7 @@ impl<'r> Fields<'r> {
         example: &str,
     ) -> Option<f64> {
         let v = self.req(cx, key, example)?;
-        num(cx, v, dim, limit, key, example)
+        num_in(cx, &self.rec.kind, v, dim, limit, key, example)
     }
 
     /// An optional quantity: `Some(None)` when absent, `None` when invalid.
@@ -144,7 +145,7 @@ impl<'r> Fields<'r> {
     ) -> Option<Option<f64>> {
         match self.opt(key) {
             None => Some(None),
-            Some(v) => num(cx, v, dim, limit, key, example).map(Some),
+            Some(v) => num_in(cx, &self.rec.kind, v, dim, limit, key, example).map(Some),
         }
     }
 
@@ -172,7 +173,7 @@ impl<'r> Fields<'r> {
     ) -> Option<u64> {
         match self.opt(key) {
             None => Some(default),
-            Some(v) => count(cx, v, min, key),
+            Some(v) => count_in(cx, &self.rec.kind, v, min, key),
         }
     }
 
@@ -264,9 +265,23 @@ fn article_dim(d: Dim) -> String {
     }
 }
 
-/// A quantity of dimension `dim` within `limit`, SI value.
+/// A quantity of dimension `dim` within `limit` and its plausible range, SI value (the range
+/// of field `what` in any block: see [`ranges::quantity`]).
 pub(crate) fn num(
     cx: &mut Cx<'_>,
+    v: &Value,
+    dim: Dim,
+    limit: Limit,
+    what: &str,
+    example: &str,
+) -> Option<f64> {
+    num_in(cx, "*", v, dim, limit, what, example)
+}
+
+/// [`num`] for field `what` of a `kind` block (which selects the plausible range).
+fn num_in(
+    cx: &mut Cx<'_>,
+    kind: &str,
     v: &Value,
     dim: Dim,
     limit: Limit,
@@ -318,11 +333,38 @@ pub(crate) fn num(
         );
         return None;
     }
+    let range = ranges::quantity(kind, what, dim);
+    if !range.contains(q.value) {
+        cx.err(implausible(
+            v,
+            what,
+            &range.show(q.value),
+            &range.describe(),
+            range.why,
+        ));
+        return None;
+    }
     Some(q.value)
 }
 
-/// A whole number ≥ `min` (no unit).
+/// "`speed` = 1e300 km/h is not plausible", with the range and where it comes from.
+fn implausible(v: &Value, what: &str, shown: &str, range: &str, why: &str) -> Diagnostic {
+    Diagnostic::error(
+        "implausible",
+        format!("`{what}` = {shown} is not a plausible value"),
+    )
+    .with_label(v.span, format!("this is {}", v.show_si()))
+    .with_help(format!("`{what}` must {range}: {why}"))
+}
+
+/// A whole number ≥ `min` (no unit) within the plausible range of field `what` (see
+/// [`ranges::count`]).
 pub(crate) fn count(cx: &mut Cx<'_>, v: &Value, min: u64, what: &str) -> Option<u64> {
+    count_in(cx, "*", v, min, what)
+}
+
+/// [`count`] for field `what` of a `kind` block.
+fn count_in(cx: &mut Cx<'_>, kind: &str, v: &Value, min: u64, what: &str) -> Option<u64> {
     let q = match &v.kind {
         VKind::Num(q) if q.dim.is_none() => *q,
         VKind::Error => return None,
@@ -352,7 +394,15 @@ pub(crate) fn count(cx: &mut Cx<'_>, v: &Value, min: u64, what: &str) -> Option<
         );
         return None;
     }
-    Some(q.value as u64)
+    let n = q.value as u64;
+    if let Some(((lo, hi), why)) = ranges::count(kind, what) {
+        if n < lo || n > hi {
+            let range = format!("lie between {lo} and {hi}");
+            cx.err(implausible(v, what, &n.to_string(), &range, why));
+            return None;
+        }
+    }
+    Some(n)
 }
 
 /// A string.

@@ -287,7 +287,20 @@ fn indices(cx: &mut Cx<'_>, v: &Value, what: &str) -> Option<Vec<u8>> {
     let mut out = Vec::new();
     for i in &items {
         let n = count(cx, i, 0, what)?;
-        out.push(u8::try_from(n.min(255)).ok()?);
+        match u8::try_from(n) {
+            Ok(n) if usize::from(n) <= MAX_LEVELS => out.push(n),
+            _ => {
+                cx.err(
+                    Diagnostic::error(
+                        "out_of_range",
+                        format!("`{what}` = {n}: a study has at most {MAX_LEVELS} levels"),
+                    )
+                    .with_label(i.span, "not a level index")
+                    .with_help("a level index is one digit of DVTI_XYZ: 0 (none) to 9"),
+                );
+                return None;
+            }
+        }
     }
     Some(out)
 }
