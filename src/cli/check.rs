@@ -2,6 +2,7 @@
 
 use crate::diag::render_terminal;
 use crate::diag::text::escape_line;
+use crate::exec::inputs::check_inputs;
 use crate::resolve::check_files;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -18,8 +19,12 @@ pub fn run(args: &[PathBuf], max_memory: Option<&str>) -> ExitCode {
         }
     };
     let mut checked = check_files(args);
+    let color = std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none();
+    // The data files, read as `dvti run` reads them (same readers, same diagnostics).
+    let inputs = check_inputs(&checked.modules);
+    let n_input_errors = inputs.errors.len();
     // What a run would refuse for its size, `check` refuses too.
-    if !checked.has_errors() {
+    if !checked.has_errors() && n_input_errors == 0 {
         let threads = rayon::current_num_threads();
         let over: Vec<_> = checked
             .modules
@@ -29,9 +34,19 @@ pub fn run(args: &[PathBuf], max_memory: Option<&str>) -> ExitCode {
             .collect();
         checked.diagnostics.extend(over);
     }
-    let color = std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none();
     if !checked.diagnostics.is_empty() {
         eprint!("{}", render_terminal(&checked.diagnostics, color));
+    }
+    for e in inputs.errors {
+        eprint!("{}", super::render_exec_error(e, &checked.sources, color));
+    }
+    let input_warnings: Vec<_> = inputs
+        .warnings
+        .into_iter()
+        .map(|w| checked.sources.finish(w))
+        .collect();
+    if !input_warnings.is_empty() {
+        eprint!("{}", render_terminal(&input_warnings, color));
     }
     for m in &checked.modules {
         let mut parts = Vec::new();
@@ -62,8 +77,9 @@ pub fn run(args: &[PathBuf], max_memory: Option<&str>) -> ExitCode {
         };
         println!("{}: {what}", escape_line(&m.file));
     }
-    let errors = checked.diagnostics.iter().filter(|d| d.is_error()).count();
-    let warnings = checked.diagnostics.len() - errors;
+    let resolve_errors = checked.diagnostics.iter().filter(|d| d.is_error()).count();
+    let warnings = checked.diagnostics.len() - resolve_errors + input_warnings.len();
+    let errors = resolve_errors + n_input_errors;
     if errors > 0 {
         eprintln!(
             "dvti check: {errors} error{}, {warnings} warning{}",

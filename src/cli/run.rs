@@ -3,7 +3,7 @@
 
 use crate::diag::render_terminal;
 use crate::diag::text::{escape_line, escape_text, path_line};
-use crate::exec::bundle::build_bundle;
+use crate::exec::bundle::build;
 use crate::exec::ExecError;
 use crate::input::InputKind;
 use crate::report::{check_output, write_bundle_with, ReportError, WriteOptions};
@@ -150,8 +150,19 @@ pub fn run(file: &Path, out: Option<&Path>, max_memory: Option<&str>, mode: Mode
         eprintln!("{cmd}: nothing was run");
         return ExitCode::FAILURE;
     }
-    let mut bundle = match build_bundle(module, &text) {
-        Ok(b) => b,
+    let mut bundle = match build(module, &text) {
+        Ok(b) => {
+            // The stages' warnings, as `dvti check` prints its own (also in the report).
+            let warnings: Vec<_> = b
+                .warnings
+                .iter()
+                .map(|w| checked.sources.finish(w.clone()))
+                .collect();
+            if !warnings.is_empty() {
+                eprint!("{}", render_terminal(&warnings, color));
+            }
+            b.bundle
+        }
         Err(e) => {
             eprint!("{}", render_exec_error(e, &checked.sources, color));
             eprintln!("{cmd}: failed; no bundle was written");
