@@ -6,7 +6,7 @@
 //! address-space limit (`ulimit -v`). Half, because the estimate is an estimate and the
 //! machine has other work; `--max-memory` sets another figure.
 
-use super::estimate::{self, bytes, Estimate};
+use super::estimate::{self, bytes, Estimate, Measured};
 use crate::diag::Diagnostic;
 use crate::ir;
 use crate::plan::{plan_scenario, plan_study};
@@ -133,31 +133,38 @@ pub fn module_peak(m: &ir::Module, threads: usize) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// Rows of a data file (lines), read up to a limit; `None` when it cannot be read (the stage
-/// that reads it reports that).
-pub fn count_rows(file: &ir::DataFile) -> Option<usize> {
-    let kind = crate::input::InputKind::data("a data file");
+/// What a Benkelman file holds (distinct loaded and measured seat numbers, and readings),
+/// from a quick scan of its first two columns; `None` when it cannot be read (the stage that
+/// reads it reports that). The full reader runs with the stage.
+pub fn benkelman_size(file: &ir::DataFile) -> Option<Measured> {
+    let kind = crate::input::InputKind::data("a Benkelman CSV");
     let (f, _) = crate::input::open(&file.path, kind).ok()?;
-    let mut rows = 0usize;
-    let mut buf = vec![0u8; 1 << 16];
-    let mut reader = f.take(kind.limit);
-    loop {
-        let n = reader.read(&mut buf).ok()?;
-        if n == 0 {
-            break;
+    let reader = std::io::BufReader::new(f.take(kind.limit));
+    let mut seats = std::collections::BTreeSet::new();
+    let mut points = 0usize;
+    for line in std::io::BufRead::split(reader, b'\n') {
+        let line = line.ok()?;
+        let mut fields = line.split(|&b| b == b',' || b == b';' || b == b'\t');
+        let mut numbers = 0;
+        for field in fields.by_ref().take(2) {
+            let t = String::from_utf8_lossy(field);
+            if let Ok(n) = t.trim().parse::<i64>() {
+                seats.insert(n);
+                numbers += 1;
+            }
         }
-        rows += buf[..n]
-            .iter()
-            .filter(|&&b| b == b'\n' || b == b'\r')
-            .count();
+        points += usize::from(numbers == 2);
     }
-    Some(rows.max(1))
+    Some(Measured {
+        seats: seats.len().max(1),
+        points,
+    })
 }
 
 /// The estimates of everything a file runs, by unit (scenario, study, loop) in declaration
 /// order: (unit name, its stages).
 pub fn module_estimates(m: &ir::Module) -> Vec<(String, Vec<Estimate>)> {
-    let rows = |f: &ir::DataFile| count_rows(f);
+    let rows = |f: &ir::DataFile| benkelman_size(f);
     let mut out = Vec::new();
     for sc in &m.scenarios {
         out.push((sc.name.clone(), estimate::plan(&plan_scenario(sc), &rows)));

@@ -16,9 +16,10 @@ use crate::ir;
 use crate::plan::{Plan, StageKind};
 use crate::syntax::Span;
 
-/// Bytes per seat of an assembled FEM track with its per-seat support data (measured: 127 B
-/// at 1e6 and 4e6 seats with 4 elements per bay), scaled with the elements per bay.
-const TRACK_BYTES_PER_SEAT_4EPB: f64 = 160.0;
+/// Bytes per seat of a FEM track with its per-seat support data, before anything is solved
+/// (measured: 127 B at 1e6 and 4e6 seats; the mesh is built only by the solves, so the figure
+/// does not grow with the elements per bay).
+const TRACK_BYTES_PER_SEAT: f64 = 160.0;
 /// Right-hand sides solved at once by the calibration's influence probe (its stride, about
 /// the decay length of a seat load in seats plus the half-width; 64 is above every track in
 /// the stdlib and scenarios).
@@ -34,6 +35,10 @@ const DOUBLES_PER_WHEEL_SAMPLE: f64 = 6.0;
 const DOUBLES_PER_BODY_SAMPLE: f64 = 2.0;
 /// Doubles per geometry sample (profile, band-limited copy, report spectra).
 const DOUBLES_PER_GEOMETRY_SAMPLE: f64 = 8.0;
+/// Report memory per measured Benkelman reading: the deflection lines, residual map and
+/// per-point data in the sections, their JSON and the rendered HTML and markdown (measured:
+/// 3.5 kB per reading between 9 000 and 90 000 readings).
+const REPORT_BYTES_PER_READING: f64 = 4000.0;
 /// The prediction cache of a dynamic loop is bounded at 128 MB (`dvti-loop`).
 const DYNAMIC_LOOP_CACHE_BYTES: f64 = 128e6;
 /// Fixed cost of a process: binary, stdlib, rayon threads, report rendering.
@@ -99,12 +104,12 @@ pub struct Estimate {
     pub parallel: bool,
 }
 
-fn seats_of(t: &ir::Track, benkelman_rows: Option<usize>) -> f64 {
+fn seats_of(t: &ir::Track, measured: Option<Measured>) -> f64 {
     let core = match (&t.stiffness, t.seats) {
         (Some(ir::StiffnessSource { kind, .. }), _) => match kind {
             ir::StiffnessKind::StandIn { seats, .. } => *seats as f64,
-            // Every row could be its own loaded seat: an upper bound without parsing.
-            ir::StiffnessKind::Benkelman { .. } => benkelman_rows.unwrap_or(1) as f64,
+            // The seat numbers the file names (a quick scan, see `budget::benkelman_seats`).
+            ir::StiffnessKind::Benkelman { .. } => measured.map_or(1, |m| m.seats) as f64,
         },
         (None, Some(n)) => n as f64,
         (None, None) => 1.0,
@@ -154,10 +159,11 @@ fn track_driver(t: &ir::Track, seats: f64) -> Driver {
 }
 
 /// The FEM track of a section and its calibration.
-pub fn track(t: &ir::Track, benkelman_rows: Option<usize>) -> Estimate {
-    let seats = seats_of(t, benkelman_rows);
+pub fn track(t: &ir::Track, measured: Option<Measured>) -> Estimate {
+    let seats = seats_of(t, measured);
     let dofs = fem_dofs(t, seats);
-    let retained = TRACK_BYTES_PER_SEAT_4EPB * seats * t.mesh.elements_per_bay as f64 / 4.0;
+    let readings = measured.map_or(0.0, |m| m.points as f64);
+    let retained = TRACK_BYTES_PER_SEAT * seats + REPORT_BYTES_PER_READING * readings;
     let (calib_bytes, iterations) = match &t.calibration {
         Some(ir::Calibration::LeastSquares { max_iterations, .. })
         | Some(ir::Calibration::Dissertation { max_iterations, .. })
@@ -249,7 +255,7 @@ pub fn geometry(label: &str, g: &ir::Geometry) -> Estimate {
 }
 
 /// Seats of the long track a scenario's modal track covers, and the field that sets them.
-fn long_track_seats(sc: &ir::Scenario, t: &ir::Track, rows: Option<usize>) -> (f64, Span) {
+fn long_track_seats(sc: &ir::Scenario, t: &ir::Track, rows: Option<Measured>) -> (f64, Span) {
     let a = spacing(t).max(0.05);
     let region_seats = seats_of(t, rows);
     let vehicle_len = sc.vehicle.as_ref().map_or(20.0, |v| {
@@ -271,7 +277,12 @@ fn long_track_seats(sc: &ir::Scenario, t: &ir::Track, rows: Option<usize>) -> (f
 }
 
 /// The modal track: condensation to one master per seat, dense eigenproblem.
-pub fn track_modes(label: &str, sc: &ir::Scenario, t: &ir::Track, rows: Option<usize>) -> Estimate {
+pub fn track_modes(
+    label: &str,
+    sc: &ir::Scenario,
+    t: &ir::Track,
+    rows: Option<Measured>,
+) -> Estimate {
     let (n, span) = long_track_seats(sc, t, rows);
     let nodes = n * t.mesh.elements_per_bay as f64 + 1.0;
     let modes = (sc.track_modes as f64).min(n);
@@ -301,7 +312,7 @@ pub fn track_modes(label: &str, sc: &ir::Scenario, t: &ir::Track, rows: Option<u
 }
 
 /// A time simulation and its post-processing.
-pub fn simulate(label: &str, sc: &ir::Scenario, track_rows: Option<usize>) -> Estimate {
+pub fn simulate(label: &str, sc: &ir::Scenario, track_rows: Option<Measured>) -> Estimate {
     let speed = sc.speed.unwrap_or(1.0).max(1e-3);
     let region = sc
         .track
@@ -367,10 +378,19 @@ pub fn simulate(label: &str, sc: &ir::Scenario, track_rows: Option<usize>) -> Es
     }
 }
 
-/// Data-file rows the plan's stages read (Benkelman), by file as written.
-pub type Rows<'a> = &'a dyn Fn(&ir::DataFile) -> Option<usize>;
+/// What a Benkelman file holds, from a quick scan (see `budget::benkelman_size`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Measured {
+    /// Distinct seat numbers (loaded and measured).
+    pub seats: usize,
+    /// Readings (data rows).
+    pub points: usize,
+}
 
-fn benkelman_rows(t: &ir::Track, rows: Rows<'_>) -> Option<usize> {
+/// The size of a Benkelman file a stage reads.
+pub type Sizes<'a> = &'a dyn Fn(&ir::DataFile) -> Option<Measured>;
+
+fn benkelman_rows(t: &ir::Track, rows: Sizes<'_>) -> Option<Measured> {
     match t.stiffness.as_ref().map(|s| &s.kind) {
         Some(ir::StiffnessKind::Benkelman { file, .. }) => rows(file),
         _ => None,
@@ -378,7 +398,7 @@ fn benkelman_rows(t: &ir::Track, rows: Rows<'_>) -> Option<usize> {
 }
 
 /// Every stage of a plan, in plan order.
-pub fn plan(p: &Plan, rows: Rows<'_>) -> Vec<Estimate> {
+pub fn plan(p: &Plan, rows: Sizes<'_>) -> Vec<Estimate> {
     // Track modes are sized by the scenario that simulates on them.
     let sim_of = |id: usize| {
         p.stages.iter().find_map(|s| match &s.kind {
@@ -427,7 +447,7 @@ fn small(label: &str, span: Span) -> Estimate {
 }
 
 /// A loop: its base model's stages, plus the dynamic loop's bounded prediction cache.
-pub fn closed_loop(l: &ir::ClosedLoop, rows: Rows<'_>) -> Vec<Estimate> {
+pub fn closed_loop(l: &ir::ClosedLoop, rows: Sizes<'_>) -> Vec<Estimate> {
     match &l.subject {
         ir::LoopSubject::Deflection { track: t } => {
             let mut e = track(t, benkelman_rows(t, rows));

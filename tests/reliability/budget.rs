@@ -24,10 +24,49 @@ fn write(dir: &Path, name: &str, body: &str) -> PathBuf {
     p
 }
 
-fn static_track(seats: u64) -> String {
+fn static_track(seats: u64, elements_per_bay: u32) -> String {
     format!(
-        "use \"{}\" as sections\ntrack t extends sections.ballasted {{\n  seats = {seats}\n}}\n\
+        "use \"{}\" as sections\ntrack t extends sections.ballasted {{\n  seats = {seats}\n  \
+         mesh {{\n    elements_per_bay = {elements_per_bay}\n  }}\n}}\n\
          scenario s {{\n  model = static\n  track = t\n}}\n",
+        sections()
+    )
+}
+
+/// A calibrated track over a synthetic Benkelman file of `loaded` loaded seats, nine readings
+/// each (a Winkler-beam bowl with ±10 % seat stiffness).
+fn calibrated(dir: &Path, loaded: u32) -> String {
+    let mut csv = String::from("loaded_seat,measured_seat,offset_m,deflection_mm\n");
+    for i in 0..loaded {
+        let seat = 1 + 2 * i;
+        let k = 1.0 + 0.1 * f64::from((i * 7919) % 17) / 16.0;
+        for j in 0..9u32 {
+            let x = 0.6 * f64::from(j) / 1.2;
+            let d = 1.2 / k * (-x).exp() * (x.cos() + x.sin());
+            csv.push_str(&format!(
+                "{seat},{},{:.1},{d:.2}\n",
+                seat + 2 * j,
+                0.6 * f64::from(j)
+            ));
+        }
+    }
+    std::fs::write(dir.join("lines.csv"), csv).unwrap();
+    format!(
+        "use \"{}\" as sections\ntrack t extends sections.ballasted {{\n  stiffness = \
+         benkelman(\"lines.csv\", wheel_load = 85 kN)\n  calibration = \
+         least_squares(regularisation = 0.001 mm^2)\n}}\nscenario s {{\n  model = static\n  \
+         track = t\n}}\n",
+        sections()
+    )
+}
+
+/// The most seats a track may declare, and a run over its whole length.
+fn long_flexible() -> String {
+    format!(
+        "use \"{}\" as sections\nuse stdlib.vehicles.locomotive_bobo\n\
+         track t extends sections.ballasted {{\n  seats = 100000\n}}\nscenario f {{\n  \
+         model = flexible\n  vehicle = locomotive_bobo\n  track = t\n  speed = 160 km/h\n  \
+         run_length = 100 m\n}}\n",
         sections()
     )
 }
@@ -52,12 +91,12 @@ fn rigid(run_length_m: u32) -> String {
     )
 }
 
-/// A hundred million seats: refused by `check` and by `run`, before any allocation, at the
-/// `seats` line, with the estimate and the budget in the message.
+/// A modal track over 100 000 seats (60 km): refused by `check` and by `run`, before any
+/// allocation, at the `seats` line, with the estimate and the budget in the message.
 #[test]
 fn a_run_beyond_the_budget_is_refused_before_it_starts() {
     let tmp = tempfile::tempdir().unwrap();
-    let file = write(tmp.path(), "huge.dvti", &static_track(100_000_000));
+    let file = write(tmp.path(), "huge.dvti", &long_flexible());
     let out = tmp.path().join("bundle");
     for args in [vec!["check"], vec!["run"]] {
         let mut c = dvti();
@@ -70,11 +109,11 @@ fn a_run_beyond_the_budget_is_refused_before_it_starts() {
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(!o.status.success(), "{args:?}: {err}");
         assert!(err.contains("dvti::memory_budget"), "{args:?}: {err}");
-        assert!(err.contains("100 000 020 seats"), "{args:?}: {err}");
+        assert!(err.contains("100 021 condensed seats"), "{args:?}: {err}");
         assert!(err.contains("the budget is"), "{args:?}: {err}");
         assert!(err.contains("--max-memory"), "{args:?}: {err}");
         assert!(
-            err.contains("huge.dvti:3:"),
+            err.contains("huge.dvti:4:"),
             "points at the seats line: {err}"
         );
         assert!(
@@ -146,7 +185,8 @@ fn explain_prints_the_estimate_of_every_stage() {
 fn estimates_bound_the_measured_peak_memory() {
     let tmp = tempfile::tempdir().unwrap();
     let cases = [
-        ("static_1e6_seats", static_track(1_000_000)),
+        ("static_1e5_seats_40_elements", static_track(100_000, 40)),
+        ("calibrated_3000_seats", calibrated(tmp.path(), 3000)),
         ("flexible_300m", flexible(300)),
         ("flexible_600m", flexible(600)),
         ("rigid_4000m", rigid(4000)),
