@@ -200,13 +200,20 @@ pub fn inspect(out: &Path) -> Result<Existing, ReportError> {
         return Ok(Existing::Empty);
     }
     if read_small(&out.join(MARKER), 4096).as_deref() != Some(MARKER_TEXT.as_bytes()) {
-        return Err(refuse(
-            out,
-            vec![format!(
-                "no `{MARKER}` marker, so dvti did not write it; it holds {}",
-                top_names(out)
-            )],
-        ));
+        let mut found = vec![format!(
+            "no `{MARKER}` marker, so dvti did not write it; it holds {}",
+            top_names(out)
+        )];
+        let old_manifest = read_small(&out.join(MANIFEST), MAX_MANIFEST_BYTES)
+            .and_then(|b| serde_json::from_slice::<Manifest>(&b).ok());
+        if let Some(m) = old_manifest {
+            found.push(format!(
+                "its `{MANIFEST}` looks like one of dvti {} from before bundles listed their \
+                 files, so nothing proves the folder is unchanged",
+                shown(&m.dvti_version)
+            ));
+        }
+        return Err(refuse(out, found));
     }
     let manifest = read_small(&out.join(MANIFEST), MAX_MANIFEST_BYTES)
         .ok_or_else(|| format!("no readable `{MANIFEST}`"))
