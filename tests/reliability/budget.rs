@@ -229,3 +229,27 @@ fn estimates_bound_the_measured_peak_memory() {
     }
     eprintln!("{table}");
 }
+
+/// A 100 km geometry under a 99 km rigid run records 22 million steps: refused at the
+/// `run_length` line under an 8 GiB budget (whatever the machine), and `check` takes the
+/// same `--max-memory`.
+#[test]
+fn a_long_run_is_refused_at_its_run_length() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = rigid(99_000).replace("length = 99100 m", "length = 100000 m");
+    let file = write(tmp.path(), "long.dvti", &text);
+    let o = dvti()
+        .args(["check", "--max-memory", "8GiB"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{err}");
+    assert!(err.contains("dvti::memory_budget"), "{err}");
+    assert!(err.contains("22 275 000 time steps"), "{err}");
+    assert!(err.contains("long.dvti:8:"), "points at run_length: {err}");
+    assert!(
+        err.contains("--max-memory 8GiB"),
+        "names the budget's source: {err}"
+    );
+}
