@@ -364,10 +364,16 @@ fn copy_dir(from: &Path, to: &Path) {
     }
 }
 
+/// Cases whose file resolved without an error (so the budget check ran on it too).
+static CLEAN: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
 /// Everything `dvti check` does with a file, in process, plus the formatter; renders every
 /// diagnostic.
 fn check_in_process(path: &Path, text: &str) {
     let checked = dvti::resolve::check_files(&[path]);
+    if !checked.has_errors() {
+        CLEAN.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    }
     let _ = dvti::diag::render_plain(&checked.diagnostics);
     if !checked.has_errors() {
         let budget = dvti::exec::budget::Budget::machine();
@@ -516,8 +522,9 @@ fn campaign_over_mutated_inputs() {
         }
     }
     eprintln!(
-        "campaign: {cases} cases ({binary_runs} through the binary) in {:.0} s, seed {seed}, no \
-         panic, abort or hang",
+        "campaign: {cases} cases ({binary_runs} through the binary, {} resolved without error) \
+         in {:.0} s, seed {seed}, no panic, abort or hang",
+        CLEAN.load(std::sync::atomic::Ordering::Relaxed),
         t0.elapsed().as_secs_f64()
     );
     assert!(cases > 10, "the campaign ran");
