@@ -19,21 +19,23 @@
 //! the body or wheel, time and position.
 
 use crate::contact::Hertz;
-use crate::error::{param, DynError, DynResult};
+use crate::error::{DynError, DynResult};
 use crate::moving_load::CriticalSpeed;
-use crate::track_dyn::{Newmark, RailState, TrackModel};
+use crate::track_dyn::{RailState, TrackModel};
 use crate::vehicle::{DofKind, Vehicle, VehicleSystem};
 
+mod context;
 mod excitation;
+mod integrate;
 mod record;
 mod statics;
 mod stepper;
 mod types;
 
-use excitation::{add_excitation, excitations_by_active};
+use context::RunContext;
 use record::Recorder;
-use statics::{build_actives, check_finite_state, static_equilibrium};
-use stepper::VehicleStepper;
+use statics::static_equilibrium;
+use stepper::VehicleState;
 pub use types::*;
 
 /// A wheel whose force is solved for (its mirrored twins copy it).
@@ -57,114 +59,79 @@ pub fn simulate(
     rails: &[RailInput],
     params: &CosimParams,
 ) -> DynResult<(CosimOutput, CosimStats)> {
-    params.validate()?;
-    let sys = VehicleSystem::new(vehicle)?;
-    let n = sys.n();
-    let contacts = vehicle.contacts();
-    let actives = build_actives(vehicle, &sys, params)?;
-    let na = actives.len();
-    let wheel_exc = excitations_by_active(vehicle, &actives, params)?;
-    let rails_used: Vec<usize> = {
-        let mut r: Vec<usize> = actives.iter().map(|a| a.rail).collect();
-        r.sort_unstable();
-        r.dedup();
-        r
-    };
-    for &r in &rails_used {
-        if r >= rails.len() {
-            return Err(DynError::Input {
-                input: format!("rail {r}"),
-                what: format!(
-                    "a wheel runs on rail {r} but only {} rails are given",
-                    rails.len()
-                ),
-            });
-        }
-    }
-    for (ri, r) in rails.iter().enumerate() {
-        if !r.offset.is_finite() {
-            return Err(DynError::Input {
-                input: format!("rail {ri}"),
-                what: "offset is not finite".into(),
-            });
-        }
-        if let Some(p) = &r.irregularity {
-            p.validate(&format!("irregularity of rail {ri}"))?;
-        }
-    }
-    // Every wheel stays on its track model and its irregularity for the whole run.
-    let x_end = params.start + params.distance;
-    for a in &actives {
-        let rail = &rails[a.rail];
-        let (w0, w1) = (params.start + a.x_offset, x_end + a.x_offset);
-        if let Some((t0, t1)) = rail.track.rail_range() {
-            let (t0, t1) = (t0 + rail.offset, t1 + rail.offset);
-            if w0 < t0 || w1 > t1 {
-                return Err(DynError::Input {
-                    input: format!("track of rail {}", a.rail),
-                    what: format!(
-                        "wheel '{}' runs from x = {w0:.3} to {w1:.3} m but the {} track covers [{t0:.3}, {t1:.3}] m",
-                        a.name,
-                        rail.track.kind()
-                    ),
-                });
-            }
-        }
-        if let Some(p) = &rail.irregularity {
-            let (p0, p1) = p.range();
-            if w0 < p0 - 1e-9 || w1 > p1 + 1e-9 {
-                return Err(DynError::Input {
-                    input: format!("irregularity of rail {}", a.rail),
-                    what: format!(
-                        "wheel '{}' runs from x = {w0:.3} to {w1:.3} m but the profile covers [{p0:.3}, {p1:.3}] m",
-                        a.name
-                    ),
-                });
-            }
-        }
-    }
-    for req in &params.rail_deflection_at {
-        if req.rail >= rails.len() || (params.mirror_rails && req.rail != 0) {
-            return Err(param(
-                "rail_deflection_at",
-                format!("rail {} is not simulated", req.rail),
-            ));
-        }
-    }
-    for bp in &params.body_acceleration_at {
-        if bp.body >= vehicle.bodies.len() || !bp.dx.is_finite() {
-            return Err(param(
-                "body_acceleration_at",
-                format!("body index {} invalid", bp.body),
-            ));
-        }
-    }
-
+    let ctx = RunContext::new(vehicle, rails, params)?;
     let mut states: Vec<Option<RailState>> = Vec::with_capacity(rails.len());
     for (ri, r) in rails.iter().enumerate() {
-        states.push(if rails_used.contains(&ri) {
+        states.push(if ctx.rails_used.contains(&ri) {
             Some(RailState::new(r.track.as_ref())?)
         } else {
             None
         });
     }
-    let by_rail: Vec<Vec<usize>> = (0..rails.len())
-        .map(|r| (0..na).filter(|&c| actives[c].rail == r).collect())
-        .collect();
+    let (critical, warnings) = critical_speeds(&ctx);
 
+    // Initial static equilibrium.
+    let xs0 = ctx.positions(params.start);
+    let r0 = ctx.irregularities(params.start, 0.0);
+    let mut stats = CosimStats::default();
+    let (q, p) = static_equilibrium(&ctx, &mut states, &xs0, &r0, &mut stats)?;
+    let check = contact_check(&ctx, &states, &xs0, &p)?;
+
+    let mut rec = Recorder::new(
+        vehicle,
+        &vehicle.contacts(),
+        &ctx.actives,
+        params,
+        p.clone(),
+    );
+    let mut st = VehicleState::at_rest(&ctx.sys, q, p);
+    let e0 = params
+        .record_energy
+        .then(|| mechanical_energy(&ctx, &st, &states));
+    rec.record((0.0, params.start), &st, &states, &ctx, e0);
+
+    match params.kind {
+        RunKind::QuasiStatic { step } => {
+            integrate::quasi_static(&ctx, step, &mut states, &mut st, &mut rec, &mut stats)?
+        }
+        RunKind::Dynamic => integrate::dynamic(&ctx, &mut states, &mut st, &mut rec, &mut stats)?,
+    }
+    let sample_rate = match params.kind {
+        RunKind::Dynamic => 1.0 / (params.dt * params.record_every as f64),
+        RunKind::QuasiStatic { step } => params.speed / (step * params.record_every as f64),
+    };
+    let t_end = rec.time.last().copied().unwrap_or(0.0);
+    let s_end = rec.position.last().copied().unwrap_or(params.start);
+    rec.close_losses(t_end, s_end, params.contact_loss_threshold);
+    let mut out = rec.finish(
+        sample_rate,
+        check.frequency,
+        check.max_step,
+        critical,
+        warnings,
+    );
+    if params.filter_wheel_force {
+        filter_wheel_forces(&mut out, sample_rate)?;
+    }
+    Ok((out, stats))
+}
+
+/// The critical speed of each rail's track (None for rigid track), and a warning for every
+/// used rail the run reaches it on.
+fn critical_speeds(ctx: &RunContext<'_>) -> (Vec<Option<f64>>, Vec<Warning>) {
     let mut warnings = Vec::new();
-    let mut critical = Vec::with_capacity(rails.len());
-    for (ri, r) in rails.iter().enumerate() {
+    let mut critical = Vec::with_capacity(ctx.rails.len());
+    for (ri, r) in ctx.rails.iter().enumerate() {
         let cs = match r.track.as_ref() {
             TrackModel::Rigid => None,
             TrackModel::Modal(m) => m.critical_speed,
             TrackModel::Fem(f) => CriticalSpeed::from_assembled(&f.assembled).ok(),
         };
         if let Some(cs) = cs {
-            if rails_used.contains(&ri) && params.speed >= cs.speed {
+            if ctx.rails_used.contains(&ri) && ctx.params.speed >= cs.speed {
                 warnings.push(Warning::CriticalSpeed {
                     rail: ri,
-                    speed: params.speed,
+                    speed: ctx.params.speed,
                     critical_speed: cs.speed,
                     seat: cs.seat,
                 });
@@ -172,42 +139,31 @@ pub fn simulate(
         }
         critical.push(cs.map(|c| c.speed));
     }
+    (critical, warnings)
+}
 
-    // Rail irregularity under wheel c with the vehicle reference at run coordinate s, plus
-    // the wheel's own excitation after `travelled` m.
-    let irr = |c: usize, s: f64, travelled: f64| -> f64 {
-        let rail = rails[actives[c].rail]
-            .irregularity
-            .as_ref()
-            .and_then(|p| p.at(s + actives[c].x_offset))
-            .unwrap_or(0.0);
-        add_excitation(rail, &wheel_exc[c], &params.wheel_excitation, travelled)
-    };
-    let track_x = |c: usize, s: f64| s + actives[c].x_offset - rails[actives[c].rail].offset;
+/// The highest wheel–rail contact frequency at the static state and the largest step that
+/// resolves it.
+struct ContactCheck {
+    frequency: f64,
+    max_step: f64,
+}
 
-    // Initial static equilibrium.
-    let xs0: Vec<f64> = (0..na).map(|c| track_x(c, params.start)).collect();
-    let r0: Vec<f64> = (0..na).map(|c| irr(c, params.start, 0.0)).collect();
-    let mut stats = CosimStats::default();
-    let (mut q, mut p) = static_equilibrium(
-        vehicle,
-        &sys,
-        &actives,
-        &by_rail,
-        &mut states,
-        &xs0,
-        &r0,
-        &mut stats,
-    )?;
-    let static_load: Vec<f64> = p.clone();
-
-    // Contact frequency check (at the static state).
+/// Checks that the step resolves the stiffest contact (see the module documentation).
+fn contact_check(
+    ctx: &RunContext<'_>,
+    states: &[Option<RailState>],
+    xs0: &[f64],
+    p: &[f64],
+) -> DynResult<ContactCheck> {
+    let params = ctx.params;
+    let contacts = ctx.vehicle.contacts();
     let mut f_contact = 0.0f64;
     let mut worst = String::new();
-    for (c, a) in actives.iter().enumerate() {
+    for (c, a) in ctx.actives.iter().enumerate() {
         let kh = a.hertz.linear_stiffness(p[c]);
         // The wheel's share of its wheelset (the same with mirrored wheels).
-        let m_w = a.wheelset_mass / count_wheels_on(vehicle, &contacts, a) as f64;
+        let m_w = a.wheelset_mass / count_wheels_on(ctx.vehicle, &contacts, a) as f64;
         let m_t = states[a.rail]
             .as_ref()
             .map(|s| s.apparent_mass(xs0[c]))
@@ -228,182 +184,36 @@ pub fn simulate(
             wheel: worst,
         });
     }
+    Ok(ContactCheck {
+        frequency: f_contact,
+        max_step,
+    })
+}
 
-    let mut rec = Recorder::new(vehicle, &contacts, &actives, params, static_load.clone());
-    let body_rows: Vec<Vec<f64>> = params
-        .body_acceleration_at
-        .iter()
-        .map(|bp| body_point_row(&sys, bp))
-        .collect();
-    let mut v = vec![0.0; n];
-    let mut acc = vec![0.0; n];
-    let d0: Vec<f64> = sys
-        .series
-        .iter()
-        .map(|(row, _, _, _)| dot(row, &q))
-        .collect();
-    let e0 = params
-        .record_energy
-        .then(|| mechanical_energy(&sys, &actives, &q, &v, &d0, &p, &states));
-    rec.record(0.0, params.start, &p, &states, rails, &acc, &body_rows, e0);
-
-    match params.kind {
-        RunKind::QuasiStatic { step } => {
-            let n_pos = (params.distance / step).round().max(1.0) as usize;
-            for k in 1..=n_pos {
-                let s = params.start + params.distance * k as f64 / n_pos as f64;
-                let xs: Vec<f64> = (0..na).map(|c| track_x(c, s)).collect();
-                let travelled = params.distance * k as f64 / n_pos as f64;
-                let r: Vec<f64> = (0..na).map(|c| irr(c, s, travelled)).collect();
-                let (q1, p1) = static_equilibrium(
-                    vehicle,
-                    &sys,
-                    &actives,
-                    &by_rail,
-                    &mut states,
-                    &xs,
-                    &r,
-                    &mut stats,
-                )?;
-                q = q1;
-                p = p1;
-                stats.steps += 1;
-                let t = (s - params.start) / params.speed;
-                rec.contact_tracking(&p, t, s, params.contact_loss_threshold, &mut stats);
-                if k % params.record_every == 0 {
-                    let e = params.record_energy.then(|| {
-                        let d: Vec<f64> = sys
-                            .series
-                            .iter()
-                            .map(|(row, _, _, _)| dot(row, &q))
-                            .collect();
-                        mechanical_energy(&sys, &actives, &q, &v, &d, &p, &states)
-                    });
-                    rec.record(t, s, &p, &states, rails, &acc, &body_rows, e);
+/// The EN 14363 low-pass of every recorded wheel force.
+fn filter_wheel_forces(out: &mut CosimOutput, sample_rate: f64) -> DynResult<()> {
+    for w in &mut out.wheels {
+        if w.force.len() >= 2 {
+            let f = dvti_signal::en14363_wheel_force(&w.force, sample_rate).map_err(|e| {
+                DynError::Input {
+                    input: format!("wheel force of '{}'", w.name),
+                    what: format!("EN 14363 filter: {e}"),
                 }
-            }
-        }
-        RunKind::Dynamic => {
-            let nm = Newmark::new(params.dt, params.newmark_beta, params.newmark_gamma);
-            for s in states.iter_mut().flatten() {
-                s.set_step(nm)?;
-            }
-            let mut stepper = VehicleStepper::new(&sys, vehicle, &actives, nm)?;
-            let n_steps = (params.distance / params.speed / params.dt).ceil() as usize;
-            let mut d = vec![0.0; sys.series.len()];
-            let mut ddot = vec![0.0; sys.series.len()];
-            // Series dampers start at their static stroke (no force): d = a·q.
-            for (si, (row, _, _, _)) in sys.series.iter().enumerate() {
-                d[si] = dot(row, &q);
-            }
-            let mut w_free = vec![0.0; na];
-            let mut g = vec![0.0; na * na];
-            let mut g_rail = Vec::new();
-            let mut wf_rail = Vec::new();
-            let mut xs_rail: Vec<f64> = Vec::new();
-            let mut p_rail: Vec<f64> = Vec::new();
-            let mut r = vec![0.0; na];
-            for k in 1..=n_steps {
-                let t = k as f64 * params.dt;
-                let s = params.start + params.speed * t;
-                // Track predictions per rail.
-                g.iter_mut().for_each(|x| *x = 0.0);
-                for (ri, idx) in by_rail.iter().enumerate() {
-                    if idx.is_empty() {
-                        continue;
-                    }
-                    xs_rail.clear();
-                    xs_rail.extend(idx.iter().map(|&c| track_x(c, s)));
-                    let m = idx.len();
-                    g_rail.resize(m * m, 0.0);
-                    wf_rail.resize(m, 0.0);
-                    if let Some(st) = states[ri].as_mut() {
-                        st.predict(&xs_rail, &mut wf_rail, &mut g_rail)?;
-                    }
-                    for (a, &ca) in idx.iter().enumerate() {
-                        w_free[ca] = wf_rail[a];
-                        for (b, &cb) in idx.iter().enumerate() {
-                            g[ca * na + cb] = g_rail[a * m + b];
-                        }
-                    }
-                }
-                for (c, rc) in r.iter_mut().enumerate() {
-                    *rc = irr(c, s, params.speed * t);
-                }
-                let iters = stepper
-                    .step(
-                        &mut q, &mut v, &mut acc, &mut d, &mut ddot, &mut p, &w_free, &g, &r,
-                        params,
-                    )
-                    .map_err(|e| match e {
-                        DynError::NoConvergence {
-                            iterations,
-                            residual,
-                            ..
-                        } => DynError::NoConvergence {
-                            stage: "co-simulation time step",
-                            time: t,
-                            position: s,
-                            iterations,
-                            residual,
-                        },
-                        other => other,
-                    })?;
-                stats.newton_iterations += iters;
-                stats.max_newton_iterations = stats.max_newton_iterations.max(iters);
-                check_finite_state(vehicle, &sys, &q, &v, &actives, &p, t, s)?;
-                for (ri, idx) in by_rail.iter().enumerate() {
-                    if let Some(st) = states[ri].as_mut() {
-                        p_rail.clear();
-                        p_rail.extend(idx.iter().map(|&c| p[c]));
-                        st.commit(&p_rail)?;
-                    }
-                }
-                stats.steps += 1;
-                rec.contact_tracking(&p, t, s, params.contact_loss_threshold, &mut stats);
-                if k % params.record_every == 0 {
-                    let e = params
-                        .record_energy
-                        .then(|| mechanical_energy(&sys, &actives, &q, &v, &d, &p, &states));
-                    rec.record(t, s, &p, &states, rails, &acc, &body_rows, e);
-                }
-            }
+            })?;
+            w.filtered = Some(f);
         }
     }
-    let sample_rate = match params.kind {
-        RunKind::Dynamic => 1.0 / (params.dt * params.record_every as f64),
-        RunKind::QuasiStatic { step } => params.speed / (step * params.record_every as f64),
-    };
-    let t_end = rec.time.last().copied().unwrap_or(0.0);
-    let s_end = rec.position.last().copied().unwrap_or(params.start);
-    rec.close_losses(t_end, s_end, params.contact_loss_threshold);
-    let mut out = rec.finish(sample_rate, f_contact, max_step, critical, warnings);
-    if params.filter_wheel_force {
-        for w in &mut out.wheels {
-            if w.force.len() >= 2 {
-                let f = dvti_signal::en14363_wheel_force(&w.force, sample_rate).map_err(|e| {
-                    DynError::Input {
-                        input: format!("wheel force of '{}'", w.name),
-                        what: format!("EN 14363 filter: {e}"),
-                    }
-                })?;
-                w.filtered = Some(f);
-            }
-        }
-    }
-    Ok((out, stats))
+    Ok(())
 }
 
 /// Total mechanical energy of vehicle, contacts and tracks (J); see [`CosimOutput::energy`].
-fn mechanical_energy(
-    sys: &VehicleSystem,
-    actives: &[Active],
-    q: &[f64],
-    v: &[f64],
-    d: &[f64],
-    p: &[f64],
+pub(crate) fn mechanical_energy(
+    ctx: &RunContext<'_>,
+    st: &VehicleState,
     states: &[Option<RailState>],
 ) -> f64 {
+    let (sys, actives) = (&ctx.sys, &ctx.actives);
+    let (q, v, d, p) = (&st.q, &st.v, &st.d, &st.p);
     let n = sys.n();
     let mut e = 0.0;
     for i in 0..n {
@@ -441,6 +251,7 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
+/// The displacement row of a point of a body (bounce plus dx × pitch).
 fn body_point_row(sys: &VehicleSystem, bp: &BodyPoint) -> Vec<f64> {
     let mut r = vec![0.0; sys.n()];
     for (i, d) in sys.dofs.iter().enumerate() {

@@ -1,6 +1,8 @@
 //! Output collection and contact-loss tracking.
 
-use super::{dot, Active, ContactLoss, CosimOutput, CosimParams, CosimStats, RailInput, Warning};
+use super::context::RunContext;
+use super::stepper::VehicleState;
+use super::{dot, Active, ContactLoss, CosimOutput, CosimParams, CosimStats, Warning};
 use super::{AccelerationHistory, DeflectionHistory, WheelHistory};
 use crate::track_dyn::RailState;
 use crate::vehicle::Vehicle;
@@ -77,18 +79,17 @@ impl Recorder {
         }
     }
 
-    #[allow(clippy::too_many_arguments)]
+    /// Records one output sample: time `t`, reference position `s`, the contact forces and
+    /// accelerations of `st`, the rail deflections of the tracks and the energy if asked for.
     pub(crate) fn record(
         &mut self,
-        t: f64,
-        s: f64,
-        p: &[f64],
+        (t, s): (f64, f64),
+        st: &VehicleState,
         states: &[Option<RailState>],
-        rails: &[RailInput],
-        acc: &[f64],
-        body_rows: &[Vec<f64>],
+        ctx: &RunContext<'_>,
         energy: Option<f64>,
     ) {
+        let (p, acc, rails, body_rows) = (&st.p, &st.a, ctx.rails, &ctx.body_rows);
         if let (Some(list), Some(e)) = (self.energy.as_mut(), energy) {
             list.push(e);
         }

@@ -1,5 +1,6 @@
 //! The wheels solved for, and the static equilibrium of vehicle and tracks.
 
+use super::context::RunContext;
 use super::{dot, Active, CosimParams, CosimStats};
 use crate::contact::Hertz;
 use crate::error::{param, DynError, DynResult};
@@ -8,6 +9,8 @@ use crate::vehicle::{BodyKind, Vehicle, VehicleSystem};
 use crate::vehicle_modes::static_wheel_loads_rigid;
 use nalgebra::{DMatrix, DVector};
 
+/// The wheels solved for: every contact, or with `mirror_rails` one wheel per wheelset on rail
+/// 0 whose force also stands for its mirrored twins.
 pub(crate) fn build_actives(
     vehicle: &Vehicle,
     sys: &VehicleSystem,
@@ -83,17 +86,14 @@ pub(crate) fn build_actives(
 
 /// Static equilibrium of vehicle + tracks at contact positions `xs` (track coordinates) with
 /// irregularity `r`; also sets each track to its static state. Newton on (q, P).
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn static_equilibrium(
-    vehicle: &Vehicle,
-    sys: &VehicleSystem,
-    actives: &[Active],
-    by_rail: &[Vec<usize>],
+    ctx: &RunContext<'_>,
     states: &mut [Option<RailState>],
     xs: &[f64],
     r: &[f64],
     stats: &mut CosimStats,
 ) -> DynResult<(Vec<f64>, Vec<f64>)> {
+    let (vehicle, sys, actives, by_rail) = (ctx.vehicle, &ctx.sys, &ctx.actives, &ctx.by_rail);
     let n = sys.n();
     let na = actives.len();
     // Static compliance per rail.
@@ -231,7 +231,7 @@ pub(crate) fn static_equilibrium(
         }
     }
     let at_rest = vec![0.0; n];
-    check_finite_state(vehicle, sys, &q, &at_rest, actives, &p, 0.0, 0.0)?;
+    check_finite_state(ctx, &q, &at_rest, &p, (0.0, 0.0))?;
     for (ri, idx) in by_rail.iter().enumerate() {
         if let Some(st) = states[ri].as_mut() {
             let xr: Vec<f64> = idx.iter().map(|&c| xs[c]).collect();
@@ -242,17 +242,17 @@ pub(crate) fn static_equilibrium(
     Ok((q, p))
 }
 
-#[allow(clippy::too_many_arguments)]
+/// Fails on a non-finite displacement, velocity or contact force, naming the body or wheel
+/// and where (`at` = time s, position m).
 pub(crate) fn check_finite_state(
-    vehicle: &Vehicle,
-    sys: &VehicleSystem,
+    ctx: &RunContext<'_>,
     q: &[f64],
     v: &[f64],
-    actives: &[Active],
     p: &[f64],
-    t: f64,
-    s: f64,
+    at: (f64, f64),
 ) -> DynResult<()> {
+    let (vehicle, sys, actives) = (ctx.vehicle, &ctx.sys, &ctx.actives);
+    let (t, s) = at;
     for (i, d) in sys.dofs.iter().enumerate() {
         if !q[i].is_finite() || !v[i].is_finite() {
             return Err(DynError::NonFinite {
