@@ -93,12 +93,39 @@ pub(crate) fn static_equilibrium(
     r: &[f64],
     stats: &mut CosimStats,
 ) -> DynResult<(Vec<f64>, Vec<f64>)> {
-    let (vehicle, sys, actives, by_rail) = (ctx.vehicle, &ctx.sys, &ctx.actives, &ctx.by_rail);
-    let n = sys.n();
-    let na = actives.len();
-    // Static compliance per rail.
+    let gs = static_compliance(ctx, states, xs)?;
+    let Start { mut q, mut p, klin } = initial_guess(ctx, &gs, r)?;
+    newton(ctx, &gs, &klin, r, &mut q, &mut p, stats)?;
+    for (c, a) in ctx.actives.iter().enumerate() {
+        if p[c].is_nan() || p[c] <= 0.0 {
+            return Err(DynError::Vehicle(format!(
+                "wheel '{}' is off the rail in static equilibrium",
+                a.name
+            )));
+        }
+    }
+    let at_rest = vec![0.0; ctx.sys.n()];
+    check_finite_state(ctx, &q, &at_rest, &p, (0.0, 0.0))?;
+    for (ri, idx) in ctx.by_rail.iter().enumerate() {
+        if let Some(st) = states[ri].as_mut() {
+            let xr: Vec<f64> = idx.iter().map(|&c| xs[c]).collect();
+            let pr: Vec<f64> = idx.iter().map(|&c| p[c]).collect();
+            st.set_static(&xr, &pr)?;
+        }
+    }
+    Ok((q, p))
+}
+
+/// The tracks' static compliance between the wheels (row-major na × na; wheels on different
+/// rails do not interact).
+fn static_compliance(
+    ctx: &RunContext<'_>,
+    states: &mut [Option<RailState>],
+    xs: &[f64],
+) -> DynResult<Vec<f64>> {
+    let na = ctx.na();
     let mut gs = vec![0.0; na * na];
-    for (ri, idx) in by_rail.iter().enumerate() {
+    for (ri, idx) in ctx.by_rail.iter().enumerate() {
         if idx.is_empty() {
             continue;
         }
@@ -114,9 +141,24 @@ pub(crate) fn static_equilibrium(
             }
         }
     }
-    // Initial guess: rigid-rail statics, linearised contact.
+    Ok(gs)
+}
+
+/// Where Newton's method starts.
+struct Start {
+    q: Vec<f64>,
+    p: Vec<f64>,
+    /// The contact stiffnesses linearised at the rigid wheel loads.
+    klin: Vec<f64>,
+}
+
+/// The starting point of Newton's method: rigid-rail statics with the contact linearised at
+/// the rigid wheel loads.
+fn initial_guess(ctx: &RunContext<'_>, gs: &[f64], r: &[f64]) -> DynResult<Start> {
+    let (vehicle, sys, actives) = (ctx.vehicle, &ctx.sys, &ctx.actives);
+    let (n, na) = (sys.n(), ctx.na());
     let loads = static_wheel_loads_rigid(vehicle)?;
-    let mut p: Vec<f64> = actives
+    let p: Vec<f64> = actives
         .iter()
         .map(|a| a.members.iter().map(|&m| loads[m]).sum::<f64>() / a.members.len() as f64)
         .collect();
@@ -147,7 +189,7 @@ pub(crate) fn static_equilibrium(
             rhs[i] += a.force_row[i] * (klin[c] * target - p[c]);
         }
     }
-    let mut q: Vec<f64> = kmat
+    let q: Vec<f64> = kmat
         .lu()
         .solve(&rhs)
         .ok_or_else(|| DynError::LinearAlgebra {
@@ -158,11 +200,25 @@ pub(crate) fn static_equilibrium(
         .iter()
         .copied()
         .collect();
+    Ok(Start { q, p, klin })
+}
+
+/// Newton's method on (q, P) with the exact Hertz law (its tangent replaced by the
+/// linearised one where the wheel has lifted, so the Jacobian stays regular).
+fn newton(
+    ctx: &RunContext<'_>,
+    gs: &[f64],
+    klin: &[f64],
+    r: &[f64],
+    q: &mut [f64],
+    p: &mut [f64],
+    stats: &mut CosimStats,
+) -> DynResult<()> {
+    let (sys, actives) = (&ctx.sys, &ctx.actives);
+    let (n, na) = (sys.n(), ctx.na());
     let scale = p.iter().fold(1.0f64, |m, v| m.max(v.abs()));
-    let mut converged = false;
     for it in 0..100 {
         stats.static_iterations += 1;
-        // Residuals.
         let mut res = DVector::<f64>::zeros(n + na);
         let mut jac = DMatrix::<f64>::zeros(n + na, n + na);
         for i in 0..n {
@@ -179,7 +235,7 @@ pub(crate) fn static_equilibrium(
         }
         for (c, a) in actives.iter().enumerate() {
             let w: f64 = (0..na).map(|d| gs[c * na + d] * p[d]).sum();
-            let delta = dot(&a.own_row, &q) - w - r[c];
+            let delta = dot(&a.own_row, q) - w - r[c];
             let (h, mut dh) = a.hertz.force(delta);
             if dh == 0.0 {
                 dh = klin[c];
@@ -196,8 +252,7 @@ pub(crate) fn static_equilibrium(
         let norm = res.iter().skip(n).fold(0.0f64, |m, v| m.max(v.abs()));
         let fnorm = res.iter().take(n).fold(0.0f64, |m, v| m.max(v.abs()));
         if norm < 1e-9 * scale && fnorm < 1e-9 * scale && it > 0 {
-            converged = true;
-            break;
+            return Ok(());
         }
         let step = jac
             .lu()
@@ -213,33 +268,13 @@ pub(crate) fn static_equilibrium(
             p[c] = (p[c] + step[n + c]).max(0.0);
         }
     }
-    if !converged {
-        return Err(DynError::NoConvergence {
-            stage: "static equilibrium",
-            time: 0.0,
-            position: 0.0,
-            iterations: 100,
-            residual: f64::NAN,
-        });
-    }
-    for (c, a) in actives.iter().enumerate() {
-        if p[c].is_nan() || p[c] <= 0.0 {
-            return Err(DynError::Vehicle(format!(
-                "wheel '{}' is off the rail in static equilibrium",
-                a.name
-            )));
-        }
-    }
-    let at_rest = vec![0.0; n];
-    check_finite_state(ctx, &q, &at_rest, &p, (0.0, 0.0))?;
-    for (ri, idx) in by_rail.iter().enumerate() {
-        if let Some(st) = states[ri].as_mut() {
-            let xr: Vec<f64> = idx.iter().map(|&c| xs[c]).collect();
-            let pr: Vec<f64> = idx.iter().map(|&c| p[c]).collect();
-            st.set_static(&xr, &pr)?;
-        }
-    }
-    Ok((q, p))
+    Err(DynError::NoConvergence {
+        stage: "static equilibrium",
+        time: 0.0,
+        position: 0.0,
+        iterations: 100,
+        residual: f64::NAN,
+    })
 }
 
 /// Fails on a non-finite displacement, velocity or contact force, naming the body or wheel
