@@ -1,7 +1,7 @@
 //! Vehicle eigenmodes on rigid track vs closed forms, and the Table 33 comparison under the
 //! declared interpretations of the appendix-26 per-element values.
 
-mod common;
+use crate::common;
 
 use common::*;
 use dvti_dyn::{

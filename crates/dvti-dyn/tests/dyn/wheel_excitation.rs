@@ -4,7 +4,7 @@
 //! wheel flat gives impacts repeating every wheel circumference πD and a higher peak; the
 //! peak converges as the step is halved; bad names are diagnostics.
 
-mod common;
+use crate::common;
 
 use common::*;
 use dvti_dyn::{

@@ -2,7 +2,7 @@
 //! wheel-load peak over an isolated dip, modal vs full-FEM track, momentum balance, contact
 //! loss, the step check and the critical-speed warning.
 
-mod common;
+use crate::common;
 
 use common::*;
 use dvti_dyn::{

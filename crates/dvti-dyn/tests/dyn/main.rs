@@ -1,0 +1,8 @@
+//! The dvti-dyn integration tests, one binary (one link) for the crate.
+#[path = "../common/mod.rs"]
+mod common;
+mod cosim;
+mod modal_track;
+mod moving_load;
+mod vehicle_modes;
+mod wheel_excitation;
