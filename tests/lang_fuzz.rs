@@ -13,11 +13,14 @@
 
 use dvti::resolve::check_source;
 use dvti::syntax::ast::*;
-use dvti::syntax::{fmt::format_module, parse, FileId};
+use dvti::syntax::{fmt::format_module, parse, EraseSpans, FileId};
 use proptest::prelude::*;
 
-/// A copy of the tree without comments, blank-line flags and `use` order.
+/// A copy of the tree without spans, comments, blank-line flags and `use` order.
 fn strip(m: &Module) -> Vec<ItemKind> {
+    let mut m = m.clone();
+    m.erase_spans();
+    let m = &m;
     fn block(b: &Block) -> Block {
         let mut b = b.clone();
         b.header_comment = None;

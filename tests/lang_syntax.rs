@@ -2,7 +2,7 @@
 //! canonical layout, idempotence and the syntax errors' wording.
 
 use dvti::syntax::ast::{BinOp, EntryKind, Expr, ExprKind, ItemKind, Module};
-use dvti::syntax::{self, fmt::format_module, parse, FileId};
+use dvti::syntax::{self, fmt::format_module, parse, EraseSpans, FileId};
 
 /// The task's sketch of a scenario file, written loosely (aligned comments, a duplicate and
 /// unsorted `use`, a multi-line call, `0.86mm`, `--4 m`), as an engineer might type it.
@@ -140,11 +140,17 @@ fn ranges_with_and_without_step() {
 }
 
 #[test]
-fn equality_ignores_spans() {
-    let a = parse_ok("let x = 1 m");
-    let b = parse_ok("\n\n   let   x =   1 m");
-    assert_eq!(a.items[0].kind, b.items[0].kind);
+fn trees_compare_by_content_once_spans_are_erased() {
+    let mut a = parse_ok("let x = 1 m");
+    let mut b = parse_ok("\n\n   let   x =   1 m");
     assert!(!a.items[0].span.same_range(&b.items[0].span));
+    assert_ne!(
+        a.items[0].kind, b.items[0].kind,
+        "spans are part of equality"
+    );
+    a.erase_spans();
+    b.erase_spans();
+    assert_eq!(a.items[0].kind, b.items[0].kind);
 }
 
 #[test]

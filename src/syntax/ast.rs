@@ -1,7 +1,7 @@
 //! The syntax tree of one `.dvti` file.
 //!
-//! Every node carries a [`Span`]. Equality ignores spans (`Span == Span` is always true), so
-//! two trees compare equal when they say the same thing, wherever it was written. Comments and
+//! Every node carries a [`Span`]. Spans compare by position; to compare two trees by what
+//! they say, wherever it was written, erase their spans first ([`super::EraseSpans`]). Comments and
 //! blank lines are kept as [`Trivia`] on the statement they belong to, so the formatter can
 //! write them back.
 
@@ -13,9 +13,9 @@ pub struct FileId(pub u32);
 
 /// A byte range `start..end` in one file.
 ///
-/// `PartialEq` is deliberately always true so that syntax trees and IR compare by content;
-/// use [`Span::same_range`] to compare positions.
-#[derive(Debug, Clone, Copy, Default, Serialize)]
+/// Equal spans cover the same bytes of the same file; to compare trees by content, erase
+/// their spans ([`super::EraseSpans`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize)]
 pub struct Span {
     /// The file the range lies in.
     pub file: FileId,
@@ -23,12 +23,6 @@ pub struct Span {
     pub start: usize,
     /// One past the last byte.
     pub end: usize,
-}
-
-impl PartialEq for Span {
-    fn eq(&self, _other: &Self) -> bool {
-        true
-    }
 }
 
 impl Span {

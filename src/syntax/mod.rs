@@ -5,6 +5,7 @@
 //! `tests/lang_fuzz.rs`); malformed input is a [`SyntaxError`].
 
 pub mod ast;
+pub mod erase;
 mod errors;
 pub mod fmt;
 mod parser;
@@ -13,6 +14,7 @@ mod trivia;
 use std::borrow::Cow;
 
 pub use ast::{FileId, Span};
+pub use erase::EraseSpans;
 pub use parser::{parse, SyntaxError, MAX_NESTING};
 
 /// Parses and formats `text` in one step (the core of `dvti fmt`).
