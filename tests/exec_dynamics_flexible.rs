@@ -1,5 +1,5 @@
 //! Model 4 through the exec path on perfect geometry and uniform stiffness: the 20 Hz
-//! filtered wheel load of every wheel stays at its static value within 0.1 % (issue 5,
+//! filtered wheel load of every wheel stays at its static value within 0.1 % (the
 //! validation), the modal track is built once per track and the run is deterministic.
 
 mod exec_dynamics_support;

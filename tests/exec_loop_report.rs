@@ -1,4 +1,4 @@
-//! The closed-loop report sections (issue 6 §5): the static loop run on a real Benkelman file
+//! The closed-loop report sections: the static loop run on a real Benkelman file
 //! read with dvti's own reader, and the dynamic loop on a generated wheel-load series with a
 //! wheel flat. Each builds its sections, puts them into a bundle, validates it (ids unique
 //! and file-safe, table shapes), writes it (SVGs checked), and snapshots the markdown of the
@@ -124,7 +124,7 @@ fn static_loop_report_on_section3_inside() {
         }
         scored += 1;
         let t = find(&b, &format!("{id}_r{}_evidence", round.round));
-        // Every candidate has its row, whatever its status (issue 6, Bad input).
+        // Every candidate has its row, whatever its status.
         assert_eq!(t.rows.len(), round.rows.len());
         assert_eq!(t.rows.len(), candidates.len());
         for ((row, c), ev) in t.rows.iter().zip(&candidates).zip(&round.rows) {

@@ -1,4 +1,4 @@
-//! Chord round trip (issue 4): an ERRI-low realisation → forward chord model → LTI
+//! Chord round trip: an ERRI-low realisation → forward chord model → LTI
 //! reconstruction with the Tikhonov/Wiener floor, compared with the band-limited truth
 //! (0.5–50 m). The numbers are printed (run with `--nocapture`) and bounded here; a report
 //! snapshot can hold them through `roundtrip_error`.

@@ -1,4 +1,4 @@
-//! A long ERRI-low realisation checked against its target spectrum and band sd (issue 4).
+//! A long ERRI-low realisation checked against its target spectrum and band sd.
 
 use dvti_signal::*;
 
@@ -51,7 +51,7 @@ fn erri_low_realisation_matches_target_psd_and_sd() {
         "Welch vs ERRI low: worst deviation {:.2} % over {bins} bins",
         100.0 * worst
     );
-    // Reference: the target S(Ω); tolerance 10 % per bin (issue 4). Measured: 3.25 %.
+    // Reference: the target S(Ω); tolerance 10 % per bin. Measured: 3.25 %.
     assert!(bins > 800);
     assert!(worst < 0.10, "worst deviation {worst}");
 }

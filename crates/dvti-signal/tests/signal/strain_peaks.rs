@@ -1,4 +1,4 @@
-//! Strain peak finding on generated records with known axles, speed and noise (issue 4),
+//! Strain peak finding on generated records with known axles, speed and noise,
 //! including a dead channel, a channel with spikes, a noisy channel and a dropout.
 
 use dvti_signal::*;
