@@ -26,6 +26,7 @@ pub mod cli;
 pub mod data;
 pub mod diag;
 pub mod exec;
+pub mod format;
 pub mod input;
 pub mod ir;
 pub mod plan;

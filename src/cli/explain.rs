@@ -1,8 +1,9 @@
-//! `dvti explain FILE`: print the compiled stage graph of every scenario and study in a file.
+//! `dvti explain FILE`: print the stage graph of a file (every stage with its kind, hash,
+//! inputs and files), then each scenario, study and loop with the stages it uses and their
+//! memory and work estimates against the budget.
 
 use crate::diag::render_terminal;
 use crate::diag::text::{escape_line, escape_text};
-use crate::plan::{plan_scenario, plan_study};
 use crate::resolve::check_files;
 use std::io::IsTerminal;
 use std::path::Path;
@@ -31,29 +32,42 @@ pub fn run(file: &Path) -> ExitCode {
     }
     let budget = crate::exec::budget::Budget::machine();
     let threads = rayon::current_num_threads();
-    let mut estimates = crate::exec::budget::module_estimates(module).into_iter();
-    let mut cost = || {
-        estimates
-            .next()
-            .map(|(_, e)| crate::exec::budget::explain(&e, threads, &budget))
-            .unwrap_or_default()
-    };
-    for sc in &module.scenarios {
-        print!(
-            "{}",
-            escape_text(&format!("{}{}", plan_scenario(sc).explain(), cost()))
-        );
+    let g = crate::exec::build_graph(module);
+    let estimates = crate::exec::budget::graph_estimates(&g);
+    let mut out = g.graph.explain(&g.name);
+    for (u, (_, est)) in g.units.iter().zip(&estimates) {
+        out.push_str(&unit(&g, u));
+        out.push_str(&crate::exec::budget::explain(est, threads, &budget));
     }
-    for st in &module.studies {
-        print!(
-            "{}",
-            escape_text(&format!("{}{}", plan_study(st).explain(), cost()))
-        );
-    }
-    for l in &module.loops {
-        print!("{}", escape_text(&format!("{}{}", explain_loop(l), cost())));
-    }
+    print!("{}", escape_text(&out));
     ExitCode::SUCCESS
+}
+
+/// A unit's line: its kind, name and the stages it uses (a study also its runs' simulations,
+/// a loop what it measures and tries).
+fn unit(g: &crate::exec::FileGraph<'_>, u: &crate::exec::Unit<'_>) -> String {
+    use crate::exec::Unit;
+    let ids: Vec<String> = g.ids(u).iter().map(|i| format!("[{i}]")).collect();
+    match u {
+        Unit::Scenario { scenario, .. } => {
+            format!("scenario {} uses {}\n", scenario.name, ids.join(" "))
+        }
+        Unit::Study { study, runs } => {
+            let mut s = format!(
+                "study {} ({} runs) uses {}\n  runs:\n",
+                study.name,
+                runs.len(),
+                ids.join(" ")
+            );
+            for (run, stages) in runs {
+                if let Some(h) = stages.simulate {
+                    s.push_str(&format!("    DVTI_{} → [{}]\n", run.code, h.id()));
+                }
+            }
+            s
+        }
+        Unit::Loop { l, .. } => format!("{}  uses {}\n", explain_loop(l), ids.join(" ")),
+    }
 }
 
 /// What a loop runs: the measurement, the base model and the candidates.
@@ -81,7 +95,7 @@ fn explain_loop(l: &crate::ir::ClosedLoop) -> String {
         } => (
             format!("wheel-load series `{}`, wheel {wheel}", file.written),
             format!(
-                "scenario `{}` (co-simulation; its stages as `dvti explain` shows them)",
+                "scenario `{}` (co-simulation on its geometry, frame and modal track)",
                 scenario.name
             ),
         ),
@@ -91,9 +105,9 @@ fn explain_loop(l: &crate::ir::ClosedLoop) -> String {
         "loop {}\n  measured    {measured}\n  base model  {model}\n  candidates  {}\n  margin      held-out MS -{} %, ΔBIC <= {}, {} folds, α = {}\n",
         l.name,
         names.join(", "),
-        crate::report::format::trimmed(l.min_cv_reduction * 100.0, 2),
-        crate::report::format::trimmed(l.max_delta_bic, 2),
+        crate::format::trimmed(l.min_cv_reduction * 100.0, 2),
+        crate::format::trimmed(l.max_delta_bic, 2),
         l.folds,
-        crate::report::format::trimmed(l.significance, 3),
+        crate::format::trimmed(l.significance, 3),
     )
 }

@@ -3,7 +3,7 @@
 
 use crate::diag::render_terminal;
 use crate::diag::text::{escape_line, escape_text, path_line};
-use crate::exec::bundle::build;
+use crate::report::bundle::build_graph_bundle;
 use crate::exec::ExecError;
 use crate::input::InputKind;
 use crate::report::{check_output, write_bundle_with, ReportError, WriteOptions};
@@ -133,7 +133,9 @@ pub fn run(file: &Path, out: Option<&Path>, max_memory: Option<&str>, mode: Mode
             return ExitCode::FAILURE;
         }
     };
-    let over = crate::exec::budget::check(module, &budget, rayon::current_num_threads());
+    let threads = rayon::current_num_threads();
+    let graph = crate::exec::build_graph(module);
+    let over = crate::exec::budget::check_graph(&graph, &budget, threads);
     if !over.is_empty() {
         let over: Vec<_> = over
             .into_iter()
@@ -150,7 +152,7 @@ pub fn run(file: &Path, out: Option<&Path>, max_memory: Option<&str>, mode: Mode
         eprintln!("{cmd}: nothing was run");
         return ExitCode::FAILURE;
     }
-    let mut bundle = match build(module, &text) {
+    let mut bundle = match build_graph_bundle(module, &text, &graph) {
         Ok(b) => {
             // The stages' warnings, as `dvti check` prints its own (also in the report).
             let warnings: Vec<_> = b
@@ -169,9 +171,8 @@ pub fn run(file: &Path, out: Option<&Path>, max_memory: Option<&str>, mode: Mode
             return ExitCode::FAILURE;
         }
     };
-    let threads = rayon::current_num_threads();
     bundle.timing.estimated_peak_bytes =
-        Some(crate::exec::budget::module_peak(module, threads) as u64);
+        Some(crate::exec::budget::graph_peak(&graph, threads) as u64);
     bundle.timing.measured_peak_bytes = crate::exec::budget::measured_peak();
     interrupts.defer();
     let stop = || interrupts.requested().is_some();

@@ -169,12 +169,12 @@ impl BenkelmanData {
                     let levels: Vec<String> = self
                         .wheel_loads_n()
                         .iter()
-                        .map(|l| format!("{} kN", crate::report::format::trimmed(l / 1e3, 3)))
+                        .map(|l| format!("{} kN", crate::format::trimmed(l / 1e3, 3)))
                         .collect();
                     Err(fail(
                         format!(
                             "no reading at the declared wheel load {} kN",
-                            crate::report::format::trimmed(q / 1e3, 3)
+                            crate::format::trimmed(q / 1e3, 3)
                         ),
                         format!("the file holds the load levels {}", levels.join(", ")),
                     ))
@@ -198,7 +198,7 @@ impl BenkelmanData {
         let Some(first) = rows.first() else {
             return Ok(());
         };
-        let mm = |m: f64| crate::report::format::fixed(m * 1e3, 2);
+        let mm = |m: f64| crate::format::fixed(m * 1e3, 2);
         let at = |row: &DeflectionRow, message: String, label: &str, help: &str| {
             self.source.error(
                 DataErrorKind::Degenerate,

@@ -25,7 +25,7 @@ use serde::Serialize;
 use super::error::{DataError, DataErrorKind, Problems};
 use super::source::{Field, Line, SourceText};
 use super::values::{number, plausible, Plausible};
-use crate::report::format::trimmed;
+use crate::format::trimmed;
 
 /// The unit of Delta-y and Delta-z in the file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]

@@ -130,7 +130,7 @@ impl ChannelAllocation {
         };
         format!(
             "{rail} {} {kind}",
-            crate::report::format::trimmed(self.position_m, 3)
+            crate::format::trimmed(self.position_m, 3)
         )
     }
 }

@@ -126,7 +126,7 @@ pub fn plausible(
     if value >= range.lo && value <= range.hi {
         return Ok(value);
     }
-    let show = |x: f64| crate::report::format::significant(x, 6);
+    let show = |x: f64| crate::format::significant(x, 6);
     let unit = if range.unit.is_empty() {
         String::new()
     } else {
@@ -209,8 +209,8 @@ pub fn uniform_sample_rate(
                 src.line_span(line),
                 format!(
                     "time step {} s differs from the nominal step {} s by more than 1 %",
-                    crate::report::format::significant(dt, 6),
-                    crate::report::format::significant(nominal, 6)
+                    crate::format::significant(dt, 6),
+                    crate::format::significant(nominal, 6)
                 ),
                 "off the sampling grid",
                 Some(format!(

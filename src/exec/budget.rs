@@ -7,9 +7,9 @@
 //! machine has other work; `--max-memory` sets another figure.
 
 use super::estimate::{self, bytes, Estimate, Measured};
+use super::graph::{build_graph, FileGraph};
 use crate::diag::Diagnostic;
 use crate::ir;
-use crate::plan::{plan_scenario, plan_study};
 use std::io::Read;
 
 /// Used when the machine's memory cannot be read, bytes.
@@ -125,9 +125,14 @@ pub fn measured_peak() -> Option<u64> {
     Some(kib * 1024)
 }
 
-/// The estimated peak of everything a file runs, bytes (units run one after another).
+/// The estimated peak of everything a file runs, bytes (the largest unit's).
 pub fn module_peak(m: &ir::Module, threads: usize) -> f64 {
-    module_estimates(m)
+    graph_peak(&build_graph(m), threads)
+}
+
+/// [`module_peak`] of a built graph.
+pub fn graph_peak(g: &FileGraph<'_>, threads: usize) -> f64 {
+    graph_estimates(g)
         .iter()
         .map(|(_, e)| estimate::peak_bytes(e, threads))
         .fold(0.0, f64::max)
@@ -162,27 +167,37 @@ pub fn benkelman_size(file: &ir::DataFile) -> Option<Measured> {
 }
 
 /// The estimates of everything a file runs, by unit (scenario, study, loop) in declaration
-/// order: (unit name, its stages).
+/// order: (unit name, the estimates of the stages it uses).
 pub fn module_estimates(m: &ir::Module) -> Vec<(String, Vec<Estimate>)> {
+    graph_estimates(&build_graph(m))
+}
+
+/// [`module_estimates`] of a built graph.
+pub fn graph_estimates(g: &FileGraph<'_>) -> Vec<(String, Vec<Estimate>)> {
     let rows = |f: &ir::DataFile| benkelman_size(f);
-    let mut out = Vec::new();
-    for sc in &m.scenarios {
-        out.push((sc.name.clone(), estimate::plan(&plan_scenario(sc), &rows)));
-    }
-    for st in &m.studies {
-        out.push((st.name.clone(), estimate::plan(&plan_study(st), &rows)));
-    }
-    for l in &m.loops {
-        out.push((l.name.clone(), estimate::closed_loop(l, &rows)));
-    }
-    out
+    g.units
+        .iter()
+        .map(|u| {
+            let stages = g
+                .ids(u)
+                .into_iter()
+                .filter_map(|id| g.graph.estimate(id, &rows))
+                .collect();
+            (u.name().to_string(), stages)
+        })
+        .collect()
 }
 
 /// Refuses a unit whose estimated peak exceeds the budget: an error at the field of the stage
 /// that needs the most memory.
 pub fn check(m: &ir::Module, budget: &Budget, threads: usize) -> Vec<Diagnostic> {
+    check_graph(&build_graph(m), budget, threads)
+}
+
+/// [`check`] of a built graph.
+pub fn check_graph(g: &FileGraph<'_>, budget: &Budget, threads: usize) -> Vec<Diagnostic> {
     let mut diags = Vec::new();
-    for (unit, stages) in module_estimates(m) {
+    for (unit, stages) in graph_estimates(g) {
         let peak = estimate::peak_bytes(&stages, threads);
         if peak <= budget.bytes {
             continue;
@@ -241,7 +256,7 @@ pub fn explain(stages: &[Estimate], threads: usize, budget: &Budget) -> String {
             e.stage,
             bytes(e.peak_bytes),
             bytes(e.retained_bytes),
-            crate::report::format::significant(e.flops, 2),
+            crate::format::significant(e.flops, 2),
             e.driver.what
         );
     }

@@ -1,26 +1,24 @@
 //! The closed-form stage: Zimmermann (Table 1), DB 1993 (Table 2, Table 41), the §6.4 limit
 //! curve, the minimum measurement length (Table 6) and λ = V/f (Table 42).
 //!
-//! Every result cell comes from the solver/analytic functions. Beside each computed column
-//! sits the dissertation's printed value from [`reference`] (only where the analysis has the
-//! dissertation's inputs) and the difference computed − printed, written with one decimal more
-//! than the print: a comparison, never a result. Numbers are rounded as the dissertation
-//! prints them.
+//! Every result comes from the solver/analytic functions. Beside each computed value the
+//! output keeps the dissertation's printed value from [`reference`], only where the analysis
+//! has the dissertation's inputs (a comparison, never a result); `report` lays them out as the
+//! dissertation prints them.
 
-use super::{ExecError, StageCtx};
-use crate::analytic::{self, Db1993 as DbInput, TrainType};
+use super::{check_finite, ExecError, Exec, StageCtx};
+use crate::analytic::{self, Db1993 as DbInput, Db1993Result, LimitCurveResult, TrainType};
 use crate::ir::{self, AnalysisKind, TrainKind};
-use crate::report::plot::{line_plot, Axis, LinePlot, Series};
-use crate::report::{Cell, Figure, Section, Table};
+use crate::plan::{Outputs, Stage, StageHasher, StageId};
 use crate::syntax::Span;
-use dvti_fem::{series, zimmermann, ZimmermannInput};
-use dvti_signal::{excited_wavelength, minimum_measurement_length, MinLengthParams};
+use dvti_fem::{series, zimmermann, Zimmermann, ZimmermannInput};
+use dvti_signal::{excited_wavelength, minimum_measurement_length, MinLength, MinLengthParams};
 
 /// The dissertation's printed values (THESIS.md), each citing its table. Inputs are stored
 /// too, so a value is only shown beside a computation with the same inputs.
 pub mod reference {
     /// Table 1 (Zimmermann, 60E2, a = 600 mm, Q = 100 kN, F = 546 000 mm²), one column.
-    #[derive(Debug, Clone, Copy)]
+    #[derive(Debug, Clone, Copy, PartialEq)]
     pub struct Table1Column {
         /// Pad stiffness, kN/mm (input).
         pub pad_kn_mm: f64,
@@ -94,35 +92,161 @@ pub mod reference {
     ];
 }
 
-/// Runs one closed-form analysis and returns its report sections.
-pub fn run(a: &ir::Analysis, ctx: &mut StageCtx) -> Result<Vec<Section>, ExecError> {
-    ctx.settings(format!("closed_form.{}", a.name), &a.kind);
-    let id = file_id(&a.name);
-    let section = match &a.kind {
-        AnalysisKind::Zimmermann(z) => zimmermann_section(&id, z, a.span)?,
-        AnalysisKind::Db1993(d) => db1993_section(&id, d)?,
-        AnalysisKind::LimitCurve(l) => limit_curve_section(&id, l, a.span)?,
-        AnalysisKind::MinLength(m) => min_length_section(&id, m, a.span)?,
-        AnalysisKind::Wavelength(w) => wavelength_section(&id, w, a.span)?,
-    };
-    Ok(vec![section])
+
+/// One Zimmermann case: the series stiffness, the solution, its deflection line and, for the
+/// dissertation's inputs, Table 1's printed column.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ZimmermannCase {
+    /// The case's label.
+    pub label: String,
+    /// Pad stiffness, N/m.
+    pub pad_stiffness: f64,
+    /// Ballast stiffness, N/m.
+    pub ballast_stiffness: f64,
+    /// System stiffness C = 1/(1/c_pad + 1/c_ballast), N/m.
+    pub system_stiffness: f64,
+    /// The solution.
+    pub result: Zimmermann,
+    /// Ballast surface pressure S/(F/2), Pa, when a sleeper area is declared.
+    pub pressure: Option<f64>,
+    /// Table 1's column for these inputs.
+    pub printed: Option<reference::Table1Column>,
+    /// The deflection line w(x), x from −4 m to 4 m every 0.01 m: (m, mm).
+    pub line: Vec<(f64, f64)>,
 }
 
-/// A name made file-name safe for table and figure ids.
-fn file_id(name: &str) -> String {
-    let s: String = name
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect();
-    match s.chars().next() {
-        Some(c) if c.is_ascii_alphanumeric() => s,
-        _ => format!("a{s}"),
+/// One DB 1993 case.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Db1993Case {
+    /// The case's label.
+    pub label: String,
+    /// Speed, km/h.
+    pub speed_kmh: f64,
+    /// n.
+    pub n: f64,
+    /// The estimate.
+    pub result: Db1993Result,
+    /// Table 41's (φ, DLF %) for these inputs.
+    pub table41: Option<(f64, f64)>,
+    /// Table 2's max Q, kN, for these inputs.
+    pub table2: Option<f64>,
+}
+
+/// One speed of the limit-curve analysis.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LimitCurveRow {
+    /// Speed, km/h.
+    pub speed_kmh: f64,
+    /// The limit curve.
+    pub limit: LimitCurveResult,
+    /// DB 1993 for very good track, passenger.
+    pub db1993: Db1993Result,
+    /// The speed of §6.4's printed comparison (300 km/h).
+    pub at_reference: bool,
+}
+
+/// One speed of the minimum-length analysis.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MinLengthRow {
+    /// Speed, km/h.
+    pub speed_kmh: f64,
+    /// The solver's result.
+    pub result: MinLength,
+    /// Table 6's (λ, minimum length) for these inputs.
+    pub printed: Option<(f64, f64)>,
+}
+
+/// What a closed-form analysis computed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ClosedFormOutput {
+    /// Zimmermann's beam on elastic foundation, one entry per case.
+    Zimmermann {
+        /// Rail EI, N·m².
+        bending_stiffness: f64,
+        /// The declared sleeper area matches Table 1's.
+        area_matches: bool,
+        /// The cases.
+        cases: Vec<ZimmermannCase>,
+    },
+    /// DB 1993, one entry per case, and the dissertation tables whose inputs some case has.
+    Db1993 {
+        /// The cases.
+        cases: Vec<Db1993Case>,
+        /// `Table 41`, `Table 2`, in the order first matched.
+        cited: Vec<&'static str>,
+    },
+    /// The §6.4 limit curve at the declared speeds, and both curves over 60–300 km/h.
+    LimitCurve {
+        /// The declared speeds.
+        rows: Vec<LimitCurveRow>,
+        /// (km/h, max Q/Q) of the limit curve, 1 km/h steps.
+        limit_curve: Vec<(f64, f64)>,
+        /// (km/h, max Q/Q) of DB 1993, 1 km/h steps.
+        db1993_curve: Vec<(f64, f64)>,
+        /// (km/h, max Q/Q) at the declared speeds.
+        declared: Vec<(f64, f64)>,
+    },
+    /// Minimum measurement length per speed.
+    MinLength {
+        /// The speeds.
+        rows: Vec<MinLengthRow>,
+    },
+    /// λ = V/f per speed (rows) and frequency (columns): (λ m, Table 42's printed value).
+    Wavelength {
+        /// (speed km/h, cells per frequency).
+        rows: Vec<(f64, Vec<(f64, Option<f64>)>)>,
+    },
+}
+
+/// The closed-form stage of one `analysis` block.
+pub struct ClosedFormStage {
+    /// The analysis.
+    pub analysis: ir::Analysis,
+    /// The scenario that declares it (for the label only).
+    pub scenario: String,
+}
+
+impl Stage<Exec> for ClosedFormStage {
+    type Output = ClosedFormOutput;
+
+    fn tag(&self) -> &'static str {
+        "closed-form"
+    }
+
+    fn label(&self) -> String {
+        format!("{} {}", self.scenario, self.analysis.name)
+    }
+
+    fn span(&self) -> Span {
+        self.analysis.span
+    }
+
+    fn inputs(&self) -> Vec<StageId> {
+        Vec::new()
+    }
+
+    fn key(&self, h: &mut StageHasher) {
+        h.value(&self.analysis);
+    }
+
+    fn run(&self, _: &Outputs<'_>, ctx: &mut StageCtx) -> Result<ClosedFormOutput, ExecError> {
+        run(&self.analysis, ctx)
+    }
+
+    fn estimate(&self, _: &super::estimate::Env) -> super::estimate::Estimate {
+        super::estimate::small(&self.label(), self.analysis.span)
+    }
+}
+
+/// Runs one closed-form analysis.
+pub fn run(a: &ir::Analysis, ctx: &mut StageCtx) -> Result<ClosedFormOutput, ExecError> {
+    ctx.settings(format!("closed_form.{}", a.name), &a.kind);
+    match &a.kind {
+        AnalysisKind::Zimmermann(z) => zimmermann_cases(z, a.span),
+        AnalysisKind::Db1993(d) => db1993_cases(d),
+        AnalysisKind::LimitCurve(l) => limit_curve(l, a.span),
+        AnalysisKind::MinLength(m) => min_length(m, a.span),
+        AnalysisKind::Wavelength(w) => wavelength(w, a.span),
     }
 }
 
@@ -136,28 +260,13 @@ fn near(a: f64, b: f64) -> bool {
     (a - b).abs() <= 1e-6 * b.abs().max(1e-12)
 }
 
-/// The computed cell, the printed cell and their difference (one decimal more than printed).
-fn compared(value: f64, printed: Option<f64>, decimals: u8) -> [Cell; 3] {
-    match printed {
-        Some(p) => [
-            Cell::num(value, decimals),
-            Cell::num(p, decimals),
-            Cell::num(value - p, decimals + 1),
-        ],
-        None => [Cell::num(value, decimals), Cell::Empty, Cell::Empty],
-    }
-}
-
-/// Adds the three columns of a compared quantity.
-fn compared_columns(t: Table, name: &str, unit: Option<&str>) -> Table {
-    t.column(name, unit)
-        .column(format!("{name} dissertation (printed)"), unit)
-        .column(format!("{name} difference"), unit)
-}
-
-fn zimmermann_section(id: &str, z: &ir::Zimmermann, span: Span) -> Result<Section, ExecError> {
+fn zimmermann_cases(z: &ir::Zimmermann, span: Span) -> Result<ClosedFormOutput, ExecError> {
     let ei = z.rail.youngs_modulus * z.rail.second_moment;
-    let mut results = Vec::new();
+    // The printed column applies only to the dissertation's inputs.
+    let same_inputs = near(ei, reference::TABLE1_EI)
+        && near(z.spacing, reference::TABLE1_SPACING)
+        && near(z.wheel_load, reference::TABLE1_LOAD);
+    let mut cases = Vec::new();
     for case in &z.cases {
         let c = series(case.pad_stiffness, case.ballast_stiffness);
         let r = zimmermann(ZimmermannInput {
@@ -167,24 +276,38 @@ fn zimmermann_section(id: &str, z: &ir::Zimmermann, span: Span) -> Result<Sectio
             wheel_load: z.wheel_load,
         })
         .map_err(|e| ExecError::solver(case.span, "Zimmermann", e))?;
-        super::check_finite(
+        check_finite(
             &[r.length, r.max_deflection, r.max_seat_load],
             "closed_form",
             "Zimmermann results",
             case.span,
         )?;
-        // The printed column applies only to the dissertation's inputs.
-        let same_inputs = near(ei, reference::TABLE1_EI)
-            && near(z.spacing, reference::TABLE1_SPACING)
-            && near(z.wheel_load, reference::TABLE1_LOAD);
-        let printed = reference::TABLE1.iter().find(|p| {
-            same_inputs
-                && near(case.pad_stiffness, p.pad_kn_mm * 1e6)
-                && near(case.ballast_stiffness, p.ballast_kn_mm * 1e6)
+        let printed = reference::TABLE1
+            .iter()
+            .find(|p| {
+                same_inputs
+                    && near(case.pad_stiffness, p.pad_kn_mm * 1e6)
+                    && near(case.ballast_stiffness, p.ballast_kn_mm * 1e6)
+            })
+            .copied();
+        let line = (-400..=400)
+            .map(|i| {
+                let x = f64::from(i) * 0.01;
+                (x, r.deflection(x) * 1e3)
+            })
+            .collect();
+        cases.push(ZimmermannCase {
+            label: case.label.clone(),
+            pad_stiffness: case.pad_stiffness,
+            ballast_stiffness: case.ballast_stiffness,
+            system_stiffness: c,
+            pressure: z.sleeper_area.map(|f| r.ballast_pressure(f / 2.0)),
+            result: r,
+            printed,
+            line,
         });
-        results.push((case, c, r, printed));
     }
-    if results.is_empty() {
+    if cases.is_empty() {
         return Err(ExecError::at(
             span,
             "closed_form",
@@ -192,102 +315,13 @@ fn zimmermann_section(id: &str, z: &ir::Zimmermann, span: Span) -> Result<Sectio
             "add at least one `case { pad_stiffness = … }`",
         ));
     }
-    let mut t = Table::new(
-        id,
-        "Zimmermann's beam on elastic foundation (layout of Table 1)",
-    )
-    .column("item", None)
-    .column("symbol", None)
-    .column("unit", None);
-    for (case, ..) in &results {
-        t = compared_columns(t, &case.label, None);
-    }
-    let area_matches = z
-        .sleeper_area
-        .is_some_and(|f| near(f, reference::TABLE1_AREA));
-    type Row<'a> = (&'a str, &'a str, &'a str, u8);
-    let mut rows: Vec<(Row, Vec<[Cell; 3]>)> = vec![
-        (("pad stiffness", "c_pad", "kN/mm", 0), vec![]),
-        (("ballast stiffness", "c_ballast", "kN/mm", 0), vec![]),
-        (("system stiffness", "C", "kN/mm", 1), vec![]),
-        (("characteristic length", "L", "m", 3), vec![]),
-        (("maximum rail deflection", "y0", "mm", 2), vec![]),
-        (("maximum rail-seat load", "S", "kN", 1), vec![]),
-    ];
-    for (case, c, r, printed) in &results {
-        let p = |f: fn(&reference::Table1Column) -> f64| printed.map(f);
-        let values = [
-            (case.pad_stiffness / 1e6, p(|p| p.pad_kn_mm)),
-            (case.ballast_stiffness / 1e6, p(|p| p.ballast_kn_mm)),
-            (c / 1e6, p(|p| p.c_kn_mm)),
-            (r.length, None),
-            (r.max_deflection * 1e3, p(|p| p.y0_mm)),
-            (r.max_seat_load / 1e3, p(|p| p.s_kn)),
-        ];
-        for ((row, cells), (v, pr)) in rows.iter_mut().zip(values) {
-            cells.push(compared(v, pr, row.3));
-        }
-    }
-    if let Some(f) = z.sleeper_area {
-        let cells = results
-            .iter()
-            .map(|(_, _, r, printed)| {
-                let pr = printed.filter(|_| area_matches).map(|p| p.p_n_mm2);
-                compared(r.ballast_pressure(f / 2.0) / 1e6, pr, 2)
-            })
-            .collect();
-        rows.push((("ballast surface pressure", "p", "N/mm²", 2), cells));
-    }
-    for ((item, symbol, unit, _), cells) in rows {
-        let mut row = vec![Cell::text(item), Cell::text(symbol), Cell::text(unit)];
-        row.extend(cells.into_iter().flatten());
-        t = t.row(row);
-    }
-    let mut s = Section::new(format!("Zimmermann: {}", id))
-        .paragraph(format!(
-            "Rail `{}` (EI = {:.3} MN·m²), sleeper spacing a = {} mm, static wheel load Q = {} kN. \
-             C = 1/(1/c_pad + 1/c_ballast), L = (4EI·a/C)^¼, y0 = Q·a/(2·C·L), S = Q·a/(2L){}.",
-            z.rail.name,
-            ei / 1e6,
-            crate::report::format::trimmed(z.spacing * 1e3, 3),
-            crate::report::format::trimmed(z.wheel_load / 1e3, 3),
-            if z.sleeper_area.is_some() { ", p = S/(F/2)" } else { "" }
-        ))
-        .paragraph(
-            "Printed values: dissertation Table 1, shown only for columns with its inputs. The \
-             table prints S truncated (35.58 → 35.5, 47.96 → 47.9), hence differences below \
-             0.1 kN.",
-        )
-        .paragraph(
-            "σz at the bottom of 30 cm ballast (Table 1: 0.06 / 0.09 N/mm²) is left out: it needs \
-             a load-spreading assumption that the dissertation does not state (it names only \
-             \"half space theory\"), the scenario declares none, and dvti does not fit one to \
-             the two printed numbers.",
-        );
-    if z.sleeper_area.is_none() {
-        s = s
-            .paragraph("No sleeper contact area F is declared, so the pressure row p is left out.");
-    }
-    let mut plot = LinePlot::new(
-        "Zimmermann deflection lines (style of Figure 3)",
-        Axis::new("distance from the load", "m"),
-        Axis::new("rail deflection (positive downward)", "mm"),
-    );
-    for (case, _, r, _) in &results {
-        let pts = (-400..=400)
-            .map(|i| {
-                let x = f64::from(i) * 0.01;
-                (x, r.deflection(x) * 1e3)
-            })
-            .collect();
-        plot = plot.with(Series::line(case.label.clone(), pts));
-    }
-    let svg = line_plot(&plot).map_err(|e| ExecError::solver(span, "Zimmermann figure", e))?;
-    Ok(s.table(t).figure(Figure::new(
-        format!("{id}_deflection"),
-        "Winkler deflection line w(x) = y0·e^(−|x|/L)·(cos(|x|/L) + sin(|x|/L)) per case.",
-        svg,
-    )))
+    Ok(ClosedFormOutput::Zimmermann {
+        bending_stiffness: ei,
+        area_matches: z
+            .sleeper_area
+            .is_some_and(|f| near(f, reference::TABLE1_AREA)),
+        cases,
+    })
 }
 
 fn train_type(t: TrainKind) -> TrainType {
@@ -297,24 +331,10 @@ fn train_type(t: TrainKind) -> TrainType {
     }
 }
 
-fn db1993_section(id: &str, d: &ir::Db1993) -> Result<Section, ExecError> {
+fn db1993_cases(d: &ir::Db1993) -> Result<ClosedFormOutput, ExecError> {
     let train = train_type(d.train);
     let passenger_t3 = train == TrainType::Passenger && near(d.t, 3.0);
-    let mut t = Table::new(
-        id,
-        "DB 1993 maximum wheel load max Q = Q·(1 + t·n·φ) (layout of Tables 2 and 41)",
-    )
-    .column("case", None)
-    .column("V", Some("km/h"))
-    .column("t", None)
-    .column("n", None);
-    t = compared_columns(t, "φ", None);
-    t = compared_columns(t, "DLF", Some("%"));
-    t = t.column("1 + t·n·φ", None);
-    if d.wheel_load.is_some() {
-        t = t.column("Q", Some("kN"));
-        t = compared_columns(t, "max Q", Some("kN"));
-    }
+    let mut cases = Vec::new();
     let mut cited = Vec::new();
     for case in &d.cases {
         let v = kmh(case.speed);
@@ -342,44 +362,19 @@ fn db1993_section(id: &str, d: &ir::Db1993) -> Result<Section, ExecError> {
         if t2.is_some() && !cited.contains(&"Table 2") {
             cited.push("Table 2");
         }
-        let mut row = vec![
-            Cell::text(case.label.clone()),
-            Cell::num(v, 0),
-            Cell::num(d.t, 1),
-            Cell::num(case.n, 2),
-        ];
-        row.extend(compared(r.phi, t41.map(|p| p.3), 3));
-        row.extend(compared(r.dlf * 100.0, t41.map(|p| p.4), 1));
-        row.push(Cell::num(r.dynamic_factor, 3));
-        if let Some(q) = d.wheel_load {
-            row.push(Cell::num(q / 1e3, 1));
-            row.extend(compared(r.max_wheel_load_n / 1e3, t2.map(|p| p.3), 1));
-        }
-        t = t.row(row);
+        cases.push(Db1993Case {
+            label: case.label.clone(),
+            speed_kmh: v,
+            n: case.n,
+            result: r,
+            table41: t41.map(|p| (p.3, p.4)),
+            table2: t2.map(|p| p.3),
+        });
     }
-    let train_text = match train {
-        TrainType::Passenger => "passenger trains: φ = 1 + (V − 60)/380",
-        TrainType::Freight => "freight trains: φ = 1 + (V − 60)/160",
-    };
-    let printed = if cited.is_empty() {
-        "No case has the inputs of a dissertation table, so no printed values are shown."
-            .to_string()
-    } else {
-        format!(
-            "Printed values: dissertation {} (Table 41 prints DLF from the rounded φ, so it \
-             differs from t·n·φ by up to 0.1 %-points).",
-            cited.join(" and ")
-        )
-    };
-    Ok(Section::new(format!("DB 1993: {id}"))
-        .paragraph(format!(
-            "max Q = Q·(1 + t·n·φ), DLF = t·n·φ; {train_text} for V > 60 km/h, φ = 1 below."
-        ))
-        .paragraph(printed)
-        .table(t))
+    Ok(ClosedFormOutput::Db1993 { cases, cited })
 }
 
-fn limit_curve_section(id: &str, l: &ir::LimitCurve, span: Span) -> Result<Section, ExecError> {
+fn limit_curve(l: &ir::LimitCurve, span: Span) -> Result<ClosedFormOutput, ExecError> {
     let err = |e: analytic::AnalyticError| ExecError::solver(span, "§6.4 limit curve", e);
     let db = |v: f64| {
         analytic::db1993(&DbInput {
@@ -390,31 +385,16 @@ fn limit_curve_section(id: &str, l: &ir::LimitCurve, span: Span) -> Result<Secti
             train: TrainType::Passenger,
         })
     };
-    let mut t = Table::new(
-        id,
-        "Proposed limit curve of §6.4 against DB 1993 (very good track, passenger)",
-    )
-    .column("V", Some("km/h"));
-    t = compared_columns(t, "limit curve max Q/Q", None);
-    t = t.column("limit curve DLF", Some("%"));
-    if l.wheel_load.is_some() {
-        t = t.column("limit curve max Q", Some("kN"));
-    }
-    t = compared_columns(t, "DB 1993 max Q/Q", None);
-    let (v_ref, limit_ref, db_ref) = reference::LIMIT_AT_300;
+    let (v_ref, _, _) = reference::LIMIT_AT_300;
+    let mut rows = Vec::new();
     for &speed in &l.speeds {
         let v = kmh(speed);
-        let r = analytic::limit_curve(l.wheel_load.unwrap_or(1.0), v).map_err(err)?;
-        let d = db(v).map_err(err)?;
-        let at_ref = near(v, v_ref);
-        let mut row = vec![Cell::num(v, 0)];
-        row.extend(compared(r.dynamic_factor, at_ref.then_some(limit_ref), 2));
-        row.push(Cell::num(r.dlf * 100.0, 1));
-        if l.wheel_load.is_some() {
-            row.push(Cell::num(r.max_wheel_load_n / 1e3, 1));
-        }
-        row.extend(compared(d.dynamic_factor, at_ref.then_some(db_ref), 3));
-        t = t.row(row);
+        rows.push(LimitCurveRow {
+            speed_kmh: v,
+            limit: analytic::limit_curve(l.wheel_load.unwrap_or(1.0), v).map_err(err)?,
+            db1993: db(v).map_err(err)?,
+            at_reference: near(v, v_ref),
+        });
     }
     // Smooth curves over the whole range of validity, 1 km/h steps.
     let (mut limit_pts, mut db_pts) = (Vec::new(), Vec::new());
@@ -435,82 +415,41 @@ fn limit_curve_section(id: &str, l: &ir::LimitCurve, span: Span) -> Result<Secti
                 .map(|r| (kmh(s), r.dynamic_factor))
         })
         .collect();
-    let plot = LinePlot::new(
-        "Limit curve (§6.4) and DB 1993, very good track, passenger",
-        Axis::new("speed", "km/h"),
-        Axis::plain("max Q / Q"),
-    )
-    .with(Series::line(
-        "limit curve 1 + (V² + 128000)/625000",
-        limit_pts,
-    ))
-    .with(Series::line("DB 1993, n = 0.10, t = 3", db_pts))
-    .with(Series::markers("declared speeds", declared));
-    let svg = line_plot(&plot).map_err(|e| ExecError::solver(span, "limit curve figure", e))?;
-    Ok(Section::new(format!("Limit curve: {id}"))
-        .paragraph(
-            "max Q = Q·(1 + (V² + 128000)/625000), V in km/h, valid for straight track at \
-             60 ≤ V ≤ 300 km/h (§6.4). Printed values: §6.4 gives 1.35 at 300 km/h and quotes \
-             DB 1993 with n = 0.10 at 1.489.",
-        )
-        .table(t)
-        .figure(Figure::new(
-            format!("{id}_curve"),
-            "The §6.4 limit curve lies below DB 1993 for very good track over the whole range.",
-            svg,
-        )))
+    Ok(ClosedFormOutput::LimitCurve {
+        rows,
+        limit_curve: limit_pts,
+        db1993_curve: db_pts,
+        declared,
+    })
 }
 
-fn min_length_section(id: &str, m: &ir::MinLength, span: Span) -> Result<Section, ExecError> {
+fn min_length(m: &ir::MinLength, span: Span) -> Result<ClosedFormOutput, ExecError> {
     let params = MinLengthParams {
         frequency_hz: m.car_body_frequency,
         repeats: f64::from(m.repeats),
         rounding_m: m.round_down_to,
     };
     let table6 = near(m.car_body_frequency, 1.0) && m.repeats == 8 && near(m.round_down_to, 50.0);
-    let mut t =
-        Table::new(id, "Minimum measurement length (layout of Table 6)").column("V", Some("km/h"));
-    t = compared_columns(t, "λ = V/f", Some("m"));
-    t = t.column("repeats·λ", Some("m"));
-    t = compared_columns(t, "minimum length", Some("m"));
+    let mut rows = Vec::new();
     for &speed in &m.speeds {
         let r = minimum_measurement_length(speed, &params)
             .map_err(|e| ExecError::solver(span, "minimum measurement length", e))?;
         let v = kmh(speed);
         let printed = reference::TABLE6.iter().find(|p| table6 && near(v, p.0));
-        let mut row = vec![Cell::num(v, 0)];
-        row.extend(compared(r.wavelength_m, printed.map(|p| p.1), 1));
-        row.push(Cell::num(r.exact_length_m, 1));
-        row.extend(compared(r.length_m, printed.map(|p| p.2), 0));
-        t = t.row(row);
+        rows.push(MinLengthRow {
+            speed_kmh: v,
+            result: r,
+            printed: printed.map(|p| (p.1, p.2)),
+        });
     }
-    Ok(Section::new(format!("Minimum measurement length: {id}"))
-        .paragraph(format!(
-            "λ = V/f with f = {} Hz; the record must hold {} wavelengths, rounded down to {} m. \
-             Printed values: dissertation Table 6 (f = 1 Hz, 8 repeats, 50 m).",
-            crate::report::format::trimmed(m.car_body_frequency, 3),
-            m.repeats,
-            crate::report::format::trimmed(m.round_down_to, 3)
-        ))
-        .table(t))
+    Ok(ClosedFormOutput::MinLength { rows })
 }
 
-fn wavelength_section(id: &str, w: &ir::Wavelength, span: Span) -> Result<Section, ExecError> {
-    let mut t = Table::new(
-        id,
-        "Wavelength excited by a vehicle frequency, λ = V/f (layout of Table 42)",
-    )
-    .column("V", Some("km/h"));
-    for &f in &w.frequencies {
-        t = compared_columns(
-            t,
-            &format!("λ at {} Hz", crate::report::format::trimmed(f, 3)),
-            Some("m"),
-        );
-    }
+fn wavelength(w: &ir::Wavelength, span: Span) -> Result<ClosedFormOutput, ExecError> {
+    let mut rows = Vec::new();
     for &speed in &w.speeds {
         let v = kmh(speed);
-        let mut row = vec![Cell::num(v, 0)];
+        let mut cells = Vec::new();
         for &f in &w.frequencies {
             let l =
                 excited_wavelength(speed, f).map_err(|e| ExecError::solver(span, "λ = V/f", e))?;
@@ -522,14 +461,9 @@ fn wavelength_section(id: &str, w: &ir::Wavelength, span: Span) -> Result<Sectio
                         let i = reference::TABLE42_SPEEDS.iter().position(|s| near(v, *s))?;
                         values.get(i).copied()
                     });
-            row.extend(compared(l, printed, 2));
+            cells.push((l, printed));
         }
-        t = t.row(row);
+        rows.push((v, cells));
     }
-    Ok(Section::new(format!("Excited wavelength: {id}"))
-        .paragraph(
-            "λ = V/f. Printed values: dissertation Table 42 (4.5 and 20 Hz); its 160 km/h, 20 Hz \
-             entry 2.20 is the text's rounding of 2.22.",
-        )
-        .table(t))
+    Ok(ClosedFormOutput::Wavelength { rows })
 }

@@ -13,7 +13,6 @@
 use super::dynamics::frame::{SKIP_END_S, SKIP_START_S, TRACK_MARGIN};
 use super::dynamics::simulate::DEFAULT_DT;
 use crate::ir;
-use crate::plan::{Plan, StageKind};
 use crate::syntax::Span;
 
 /// Bytes per seat of a FEM track with its per-seat support data, before anything is solved
@@ -350,7 +349,7 @@ pub fn simulate(label: &str, sc: &ir::Scenario, track_rows: Option<Measured>) ->
         grouped(steps),
         d,
         speed * 3.6,
-        crate::report::format::trimmed(dt * 1e3, 4),
+        crate::format::trimmed(dt * 1e3, 4),
         grouped(samples)
     );
     if sc.time_step.is_some_and(|t| t < DEFAULT_DT / 4.0) {
@@ -387,51 +386,19 @@ pub struct Measured {
     pub points: usize,
 }
 
-/// The size of a Benkelman file a stage reads.
-pub type Sizes<'a> = &'a dyn Fn(&ir::DataFile) -> Option<Measured>;
+/// What estimates read besides the stages: the size of a Benkelman file.
+pub type Env = dyn Fn(&ir::DataFile) -> Option<Measured> + Sync;
 
-fn benkelman_rows(t: &ir::Track, rows: Sizes<'_>) -> Option<Measured> {
+/// The size of the Benkelman file a track reads, if it has one.
+pub fn benkelman_rows(t: &ir::Track, env: &Env) -> Option<Measured> {
     match t.stiffness.as_ref().map(|s| &s.kind) {
-        Some(ir::StiffnessKind::Benkelman { file, .. }) => rows(file),
+        Some(ir::StiffnessKind::Benkelman { file, .. }) => env(file),
         _ => None,
     }
 }
 
-/// Every stage of a plan, in plan order.
-pub fn plan(p: &Plan, rows: Sizes<'_>) -> Vec<Estimate> {
-    // Track modes are sized by the scenario that simulates on them.
-    let sim_of = |id: usize| {
-        p.stages.iter().find_map(|s| match &s.kind {
-            StageKind::Simulate(sc) if s.inputs.contains(&id) => Some(sc.as_ref()),
-            _ => None,
-        })
-    };
-    p.stages
-        .iter()
-        .enumerate()
-        .map(|(id, s)| match &s.kind {
-            StageKind::Track(t) => track(t, benkelman_rows(t, rows)),
-            StageKind::Geometry(g) => geometry(&s.label, g),
-            StageKind::TrackModes { .. } => match sim_of(id).and_then(|sc| {
-                sc.track
-                    .as_ref()
-                    .map(|t| track_modes(&s.label, sc, t, benkelman_rows(t, rows)))
-            }) {
-                Some(e) => e,
-                None => small(&s.label, s.span),
-            },
-            StageKind::Simulate(sc) => simulate(
-                &s.label,
-                sc,
-                sc.track.as_ref().and_then(|t| benkelman_rows(t, rows)),
-            ),
-            StageKind::ClosedForm(_) | StageKind::VehicleModes(_) => small(&s.label, s.span),
-        })
-        .collect()
-}
-
 /// A stage whose cost does not grow with any declared size.
-fn small(label: &str, span: Span) -> Estimate {
+pub fn small(label: &str, span: Span) -> Estimate {
     Estimate {
         stage: label.to_string(),
         retained_bytes: 1e5,
@@ -446,26 +413,42 @@ fn small(label: &str, span: Span) -> Estimate {
     }
 }
 
-/// A loop: its base model's stages, plus the dynamic loop's bounded prediction cache.
-pub fn closed_loop(l: &ir::ClosedLoop, rows: Sizes<'_>) -> Vec<Estimate> {
+/// A stage counted with the stages that read it (a measurement's data are sized with its
+/// track and loop) or too small to count (a run's frame).
+pub fn nothing(label: &str, span: Span) -> Estimate {
+    Estimate {
+        stage: label.to_string(),
+        retained_bytes: 0.0,
+        peak_bytes: 0.0,
+        flops: 0.0,
+        driver: Driver {
+            what: "counted with the stages that read it".into(),
+            span,
+            advice: String::new(),
+        },
+        parallel: false,
+    }
+}
+
+/// A loop: its base model's refits (deflection lines), or its co-simulations and the dynamic
+/// loop's bounded prediction cache (wheel-load series).
+pub fn closed_loop(l: &ir::ClosedLoop, env: &Env) -> Estimate {
     match &l.subject {
         ir::LoopSubject::Deflection { track: t } => {
-            let mut e = track(t, benkelman_rows(t, rows));
+            let mut e = track(t, benkelman_rows(t, env));
             e.stage = format!("loop {}", l.name);
             // Every candidate refits the model; the fits run one after another.
             e.flops *= (l.candidates.len() as f64 + 1.0) * (l.folds as f64 + 1.0);
-            vec![e]
+            e
         }
         ir::LoopSubject::WheelLoad { scenario, .. } => {
-            let mut v = plan(&crate::plan::plan_scenario(scenario), rows);
-            if let Some(last) = v.last_mut() {
-                last.stage = format!("loop {}", l.name);
-                last.peak_bytes += DYNAMIC_LOOP_CACHE_BYTES;
-                // About a thousand co-simulations for a flat and a dip (session benchmarks).
-                last.flops *= 1000.0;
-                last.parallel = false;
-            }
-            v
+            let rows = scenario.track.as_ref().and_then(|t| benkelman_rows(t, env));
+            let mut e = simulate(&format!("loop {}", l.name), scenario, rows);
+            e.peak_bytes += DYNAMIC_LOOP_CACHE_BYTES;
+            // About a thousand co-simulations for a flat and a dip (session benchmarks).
+            e.flops *= 1000.0;
+            e.parallel = false;
+            e
         }
     }
 }

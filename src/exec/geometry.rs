@@ -1,6 +1,7 @@
 //! Geometry stage: evaluates a scenario's geometry source (`psd`, `wagon`, `excitation`,
-//! `scale_sd`, `sum`, `cut`, `ramp`) into an irregularity [`Profile`] on a fixed step, and
-//! builds its report section ([`report`]).
+//! `scale_sd`, `sum`, `cut`, `ramp`) into an irregularity [`Profile`] on a fixed step, with
+//! the statistics and spectrum its report shows ([`analysis`]). [`extent`] says, before
+//! anything runs, where the profile will lie (the run frame is planned from it).
 //!
 //! Every source records what it used in the [`StageCtx`]: the seed of a `psd`, the files read
 //! by `wagon` and `excitation`, and the solver settings (synthesis request, reconstruction
@@ -14,15 +15,16 @@
 //!
 //! [`DataError`]: crate::data::DataError
 
+pub mod analysis;
+mod extent;
 pub(crate) mod files;
-mod provenance;
-pub mod report;
 
-use super::{check_finite, ExecError, StageCtx};
+use super::estimate::{self, Env, Estimate};
+use super::{check_finite, Exec, ExecError, StageCtx};
 use crate::data::wagon::WagonChannel;
 use crate::diag::Diagnostic;
 use crate::ir::{Band, Geometry, GeometryKind, Spectrum};
-use crate::report::format::significant;
+use crate::format::significant;
 use crate::syntax::Span;
 use dvti_signal::{
     cut, ramp_in, resample_linear, scale_to_sd, sum_profiles, synthesize, Direction, ErriPsd,
@@ -31,10 +33,110 @@ use dvti_signal::{
 };
 use serde::Serialize;
 
-pub use report::{
-    excitation_export, report, sections, spectrum, statistics, statistics_table, GeometryReport,
-    GeometryStatistics, MovingSd, ReportOptions, SpectrumSummary,
+pub use analysis::{
+    analyse, spectrum, statistics, GeometryAnalysis, GeometryStatistics, MovingSd,
+    SpectrumSummary,
 };
+pub use extent::{extent, Grid};
+
+/// What a geometry stage produced.
+#[derive(Debug, Clone)]
+pub struct GeometryOutput {
+    /// The profile.
+    pub profile: std::sync::Arc<Profile>,
+    /// What every node of the expression did (children before parents).
+    pub steps: Vec<SourceStep>,
+    /// Statistics and spectrum over the source's band.
+    pub analysis: GeometryAnalysis,
+}
+
+/// The geometry stage: a geometry expression evaluated into a profile.
+pub struct GeometryStage {
+    /// The expression.
+    pub geometry: Geometry,
+    /// The scenario that declares it (for the label only).
+    pub scenario: String,
+    /// The data files it reads, with their hashes.
+    files: Vec<(String, String)>,
+}
+
+impl GeometryStage {
+    /// The stage of `g`, declared by scenario `scenario`.
+    pub fn new(g: &Geometry, scenario: &str) -> Self {
+        let mut files = Vec::new();
+        data_files(g, &mut files);
+        GeometryStage {
+            geometry: g.clone(),
+            scenario: scenario.to_string(),
+            files,
+        }
+    }
+}
+
+/// Every data file a geometry tree reads, in tree order.
+fn data_files(g: &Geometry, out: &mut Vec<(String, String)>) {
+    match &g.kind {
+        GeometryKind::Wagon { file, .. } | GeometryKind::Excitation { file } => {
+            out.push(crate::plan::data_file(file))
+        }
+        GeometryKind::Psd { .. } => {}
+        GeometryKind::ScaleSd { source, .. }
+        | GeometryKind::Cut { source, .. }
+        | GeometryKind::Ramp { source, .. } => data_files(source, out),
+        GeometryKind::Sum(parts) => parts.iter().for_each(|p| data_files(p, out)),
+    }
+}
+
+impl crate::plan::Stage<Exec> for GeometryStage {
+    type Output = GeometryOutput;
+
+    fn tag(&self) -> &'static str {
+        "geometry"
+    }
+
+    fn label(&self) -> String {
+        format!("geometry {}", self.scenario)
+    }
+
+    fn span(&self) -> Span {
+        self.geometry.span
+    }
+
+    fn inputs(&self) -> Vec<crate::plan::StageId> {
+        Vec::new()
+    }
+
+    fn key(&self, h: &mut crate::plan::StageHasher) {
+        h.value(&self.geometry);
+    }
+
+    fn files(&self) -> Vec<(String, String)> {
+        self.files.clone()
+    }
+
+    fn run(
+        &self,
+        _: &crate::plan::Outputs<'_>,
+        ctx: &mut StageCtx,
+    ) -> Result<GeometryOutput, ExecError> {
+        let (profile, steps) = evaluate_traced(&self.geometry, ctx)?;
+        let analysis = analyse(
+            &profile,
+            &band_of(&self.geometry),
+            direction_of(&self.geometry),
+            analysis::MOVING_SD_WINDOW,
+        );
+        Ok(GeometryOutput {
+            profile: std::sync::Arc::new(profile),
+            steps,
+            analysis,
+        })
+    }
+
+    fn estimate(&self, _: &Env) -> Estimate {
+        estimate::geometry(&self.label(), &self.geometry)
+    }
+}
 
 /// What one node of a geometry expression did, for the report's provenance table and the
 /// run's data files. Lengths in m.

@@ -245,7 +245,7 @@ fn too_many_modes(sc: &ir::Scenario, region_seats: usize) -> Option<Diagnostic> 
                 sc.name,
                 sc.track_modes,
                 rail,
-                crate::report::format::significant(spacing, 4)
+                crate::format::significant(spacing, 4)
             ),
         )
         .with_label(sc.span_of("track_modes"), format!("more than {bound}"))

@@ -1,40 +1,76 @@
-//! Execution: runs a scenario's stages by calling the solver crates, and turns their outputs
-//! into report sections.
+//! Execution: the concrete stages, which call the solver crates and return typed data, the
+//! IR → graph builder ([`graph`]) and the run of a graph ([`runner`]).
 //!
 //! Solver errors carry no span; the functions here attach the span of the declaration that
 //! caused them ([`ExecError::at`]). Data-file problems keep their own file:line:column
 //! diagnostics ([`ExecError::Data`]). Every stage reports the inputs it read, the seeds it used
-//! and its settings through a [`StageCtx`], which `report` turns into the manifest.
+//! and its settings through a [`StageCtx`], which `report` turns into the manifest. Stages
+//! produce data only; `report` makes the sections from it.
 //!
 //! Sub-modules, one per kind of stage:
 //! - [`closed_form`]: the closed-form tables (Zimmermann, DB 1993, limit curve, Table 6, 42);
-//! - [`stiffness`]: Benkelman data → calibrated FEM track (Model 1) and its report;
-//! - [`geometry`]: geometry sources → irregularity profiles and their report;
-//! - [`dynamics`]: vehicle modes, modal track and the time simulations (Models 2–4);
-//! - [`study`]: the X/Y/Z sweeps;
+//! - [`stiffness`]: Benkelman data → calibrated FEM track (Model 1);
+//! - [`geometry`]: geometry sources → irregularity profiles with their statistics;
+//! - [`dynamics`]: vehicle modes, run frames, modal tracks and the time simulations
+//!   (Models 2–4);
 //! - [`closed_loop`]: `loop` blocks, measured data against the model and candidate effects.
+//!
+//! [`estimate`] sizes every stage before it runs and [`budget`] refuses a run above the
+//! memory budget; [`inputs`] reads every data file for `dvti check`.
 
 pub mod budget;
-pub mod bundle;
 pub mod closed_form;
 pub mod closed_loop;
 pub mod dynamics;
 pub mod estimate;
 pub mod geometry;
+pub mod graph;
 pub mod inputs;
 pub mod progress;
 pub mod runner;
 pub mod stiffness;
-pub mod study;
 
 mod error;
 pub mod fields;
 pub use error::ExecError;
+pub use graph::{build_graph, FileGraph, RunStages, Unit};
+pub use runner::{run, Done};
 
 use crate::diag::Diagnostic;
-use crate::report::Section;
+use crate::plan::{Handle, Outputs, Runtime};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
+
+/// The runtime of dvti's stage graphs: stages write a [`StageCtx`], fail with an
+/// [`ExecError`] and are sized by [`estimate::Estimate`]s.
+pub struct Exec;
+
+impl Runtime for Exec {
+    type Ctx = StageCtx;
+    type Error = ExecError;
+    type Env = estimate::Env;
+    type Estimate = estimate::Estimate;
+}
+
+/// A stage graph of dvti's stages.
+pub type Graph = crate::plan::Graph<Exec>;
+
+/// The output behind `h` among a running stage's inputs (an internal error if it has not
+/// run: the graph runs every input first).
+pub fn need<'a, T: Send + Sync + 'static>(
+    inputs: &Outputs<'a>,
+    h: Handle<T>,
+    span: crate::syntax::Span,
+) -> Result<&'a T, ExecError> {
+    inputs.get(h).ok_or_else(|| {
+        ExecError::at(
+            span,
+            "internal",
+            format!("stage {} has not run before the stage that reads it", h.id()),
+            "this is a bug in dvti's stage graph",
+        )
+    })
+}
 
 /// What one stage used, for the manifest, and what it warns about. Collected per stage
 /// (stages may run in parallel) and merged in stage order, so neither the manifest nor the
@@ -44,7 +80,7 @@ use std::path::{Path, PathBuf};
 /// fewer track modes than asked for, lets seats stop at a calibration bound, …) records a
 /// [`Diagnostic::warning`] labelled at the field ([`StageCtx::warn`]). The CLI prints them
 /// with the check diagnostics' renderer and the bundle lists them in its "Warnings" section
-/// ([`bundle::build`]).
+/// (`report::bundle`).
 #[derive(Debug, Clone, Default)]
 pub struct StageCtx {
     /// Data files read: (path as written in the scenario, path opened).
@@ -94,36 +130,6 @@ impl StageCtx {
         for w in other.warnings {
             self.warn(w);
         }
-    }
-}
-
-/// The result of running one scenario or study: report sections plus JSON data sets, and
-/// what was used.
-#[derive(Debug, Default)]
-pub struct Outcome {
-    /// Report sections in order.
-    pub sections: Vec<Section>,
-    /// Named JSON data sets (written to `data/<name>.json`).
-    pub data: Vec<(String, serde_json::Value)>,
-    /// Inputs, seeds and settings.
-    pub ctx: StageCtx,
-    /// Wall time per stage (name, duration), for `timing.json` only.
-    pub timing: Vec<(String, std::time::Duration)>,
-}
-
-impl Outcome {
-    /// Adds a data set.
-    pub fn data<T: Serialize>(&mut self, name: impl Into<String>, value: &T) {
-        let v = serde_json::to_value(value).unwrap_or(serde_json::Value::Null);
-        self.data.push((name.into(), v));
-    }
-
-    /// Runs `f` as a named stage, recording its wall time.
-    pub fn timed<T>(&mut self, stage: &str, f: impl FnOnce() -> T) -> T {
-        let t0 = std::time::Instant::now();
-        let out = f();
-        self.timing.push((stage.to_string(), t0.elapsed()));
-        out
     }
 }
 

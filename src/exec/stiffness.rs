@@ -1,76 +1,265 @@
-//! The stiffness stage (the dissertation's Model 1): an IR [`ir::Track`] becomes a
-//! [`dvti_fem::Track`] with per-seat support stiffness, and a report.
+//! The stiffness stages (the dissertation's Model 1): an IR [`ir::Track`] becomes a
+//! [`dvti_fem::Track`] with per-seat support stiffness.
 //!
 //! Where the per-seat stiffness comes from:
 //! - no stiffness source: every seat as declared (uniform track);
-//! - `benkelman(file, wheel_load)`: the measured deflection lines are read
-//!   ([`crate::data::read_benkelman`]), and the selected calibrator (`dissertation` or
-//!   `least_squares`, default least squares) fits one stiffness per seat;
+//! - `benkelman(file, wheel_load)`: the [`MeasurementStage`] reads the deflection lines
+//!   ([`crate::data::read_benkelman`]) and sets up the calibration model; the [`TrackStage`]
+//!   fits one stiffness per seat with the selected calibrator (`dissertation` or
+//!   `least_squares`, default least squares) and draws the simulated deflection lines the
+//!   report compares with the measured ones ([`lines`]);
 //! - `stand_in(sd, mean, seats, seed)`: a declared statistical stand-in for unpublished data
 //!   (Table 37's Z series): per-seat ballast stiffness drawn from a seeded ChaCha8 generator
 //!   and scaled until the static maximum deflection under the wheel load has the declared mean
 //!   and sd ([`stand_in`]).
-//!
-//! [`calibrated_track`] gives the dynamics stage its track; [`run`] also builds the report
-//! sections (Table 17 statistics, deflection lines, per-seat stiffness, residual map, the
-//! calibrated seats as a table, iteration history, Tables 27/30/31 layouts).
 //!
 //! Layout of every track built here: `boundary_seats` seats at each end around the measured
 //! (or declared) section, whose first seat sits at x = 0.
 
 pub mod benkelman;
 mod convert;
-mod lines;
+pub mod lines;
 pub mod reference;
-mod report;
 pub mod stand_in;
-mod statistics;
-mod tables;
 
 pub use convert::{fem_mesh, fem_rail, seat_template, DEFAULT_OVERHANG};
-pub use report::file_id;
+pub use lines::DeflectionLine;
 pub use stand_in::StandIn;
 
-use super::{ExecError, StageCtx};
-use crate::ir::{self, Report, StiffnessKind};
-use crate::report::Section;
+use super::estimate::{self, Env, Estimate};
+use super::{need, Exec, ExecError, StageCtx};
+use crate::ir::{self, StiffnessKind};
+use crate::plan::{data_file, Handle, Outputs, Stage, StageHasher, StageId};
+use crate::syntax::Span;
 use dvti_fem::calibrate::dissertation::{calibrate_dissertation_observed, DissertationParams};
 use dvti_fem::calibrate::least_squares::{calibrate_least_squares_observed, LeastSquaresParams};
 use dvti_fem::calibrate::CalibrationProgress;
 use dvti_fem::{CalibratedLayer, Calibration, CalibrationSetup};
 
-/// Everything the stiffness stage produced for one track.
+/// A Benkelman file read for a track: the measured lines and the calibration model.
 #[derive(Debug)]
-pub struct StiffnessResult {
+pub struct Measurement {
+    /// The data.
+    pub measured: benkelman::Measured,
+    /// The calibration model (track layout, seats, template).
+    pub setup: CalibrationSetup,
+}
+
+/// What a calibrated track adds to its FEM track.
+#[derive(Debug)]
+pub struct CalibratedTrack {
+    /// The calibration.
+    pub calibration: Calibration,
+    /// A note on defaults used, if any.
+    pub note: Option<String>,
+    /// Measured against simulated lines of the seats the report draws, or the solver's
+    /// reason why they could not be drawn.
+    pub lines: Result<Vec<DeflectionLine>, String>,
+}
+
+/// How the track's stiffness was obtained.
+#[derive(Debug)]
+pub enum TrackSource {
+    /// Every seat as declared.
+    Uniform,
+    /// A drawn stand-in.
+    StandIn(StandIn),
+    /// Calibrated against a Benkelman file.
+    Calibrated(Box<CalibratedTrack>),
+}
+
+/// The output of a [`TrackStage`].
+#[derive(Debug)]
+pub struct TrackOutput {
     /// The track with per-seat stiffness, ready for the modal stage.
     pub track: dvti_fem::Track,
     /// The declared FEM mesh.
     pub mesh: dvti_fem::Mesh,
+    /// Where the stiffness came from.
+    pub source: TrackSource,
+}
+
+impl TrackOutput {
     /// The calibration, for a Benkelman source.
-    pub calibration: Option<Calibration>,
+    pub fn calibration(&self) -> Option<&Calibration> {
+        match &self.source {
+            TrackSource::Calibrated(c) => Some(&c.calibration),
+            _ => None,
+        }
+    }
+
     /// The drawn stand-in, for a `stand_in` source.
-    pub stand_in: Option<StandIn>,
-    /// Report sections in order.
-    pub sections: Vec<Section>,
-    /// JSON data sets (`data/<name>.json`): the calibration or stand-in.
-    pub data: Vec<(String, serde_json::Value)>,
+    pub fn stand_in(&self) -> Option<&StandIn> {
+        match &self.source {
+            TrackSource::StandIn(s) => Some(s),
+            _ => None,
+        }
+    }
 }
 
-/// How the track's stiffness was obtained (internal: shared by [`run`] and
-/// [`calibrated_track`]).
-enum Built {
-    Uniform(dvti_fem::Track),
-    Calibrated(Box<Calibrated>),
-    StandIn(dvti_fem::Track, StandIn),
+/// A track's stages run directly (tests, `dvti check`): its measurement, if it has a
+/// Benkelman source, and its output.
+#[derive(Debug)]
+pub struct TrackRun {
+    /// The measurement stage's output.
+    pub measurement: Option<Measurement>,
+    /// The track stage's output.
+    pub output: TrackOutput,
 }
 
-/// A calibrated track with what the report needs.
-struct Calibrated {
-    track: dvti_fem::Track,
-    measured: benkelman::Measured,
-    setup: CalibrationSetup,
-    calibration: Calibration,
-    note: Option<String>,
+/// The Benkelman file of a track, if it has one.
+pub fn benkelman_file(track: &ir::Track) -> Option<(&ir::DataFile, Option<f64>, Span)> {
+    match &track.stiffness {
+        Some(ir::StiffnessSource {
+            kind: StiffnessKind::Benkelman { file, wheel_load },
+            span,
+            ..
+        }) => Some((file, *wheel_load, *span)),
+        _ => None,
+    }
+}
+
+/// Reads a track's Benkelman file and sets up its calibration model.
+pub fn measure(track: &ir::Track, ctx: &mut StageCtx) -> Result<Option<Measurement>, ExecError> {
+    let Some((file, declared, _)) = benkelman_file(track) else {
+        return Ok(None);
+    };
+    let measured = benkelman::read(file, declared, track, ctx)?;
+    let setup = convert::calibration_setup(track, &measured)?;
+    Ok(Some(Measurement { measured, setup }))
+}
+
+/// The stage that reads a track's Benkelman file (shared by the track's calibration and by
+/// the loops on its deflection lines).
+pub struct MeasurementStage {
+    /// The track the data calibrate (its section, spacing and fields label the errors).
+    pub track: ir::Track,
+    /// The file and its hash.
+    file: (String, String),
+}
+
+impl MeasurementStage {
+    /// The measurement stage of `track`, if it has a Benkelman source.
+    pub fn of(track: &ir::Track) -> Option<Self> {
+        benkelman_file(track).map(|(f, _, _)| MeasurementStage {
+            track: track.clone(),
+            file: data_file(f),
+        })
+    }
+}
+
+impl Stage<Exec> for MeasurementStage {
+    type Output = Measurement;
+
+    fn tag(&self) -> &'static str {
+        "benkelman"
+    }
+
+    fn label(&self) -> String {
+        format!("benkelman {}", self.track.name)
+    }
+
+    fn span(&self) -> Span {
+        benkelman_file(&self.track).map_or(self.track.span, |(_, _, s)| s)
+    }
+
+    fn inputs(&self) -> Vec<StageId> {
+        Vec::new()
+    }
+
+    fn key(&self, h: &mut StageHasher) {
+        h.value(&self.track);
+    }
+
+    fn files(&self) -> Vec<(String, String)> {
+        vec![self.file.clone()]
+    }
+
+    fn run(&self, _: &Outputs<'_>, ctx: &mut StageCtx) -> Result<Measurement, ExecError> {
+        measure(&self.track, ctx)?.ok_or_else(|| {
+            ExecError::at(
+                self.track.span,
+                "internal",
+                format!("track `{}` has no Benkelman source", self.track.name),
+                "a measurement stage is planned only for Benkelman sources; this is a bug",
+            )
+        })
+    }
+
+    fn estimate(&self, _: &Env) -> Estimate {
+        // Counted with the track and loop stages that read it (their memory per reading).
+        estimate::nothing(&self.label(), self.span())
+    }
+}
+
+/// The FEM track of a section (Model 1).
+pub struct TrackStage {
+    /// The track.
+    pub track: ir::Track,
+    /// The scenario's static wheel load, N, when a stand-in without its own reads it (it is
+    /// part of the key only then).
+    wheel_load: Option<f64>,
+    /// The measurement, for a Benkelman source.
+    pub measurement: Option<Handle<Measurement>>,
+}
+
+impl TrackStage {
+    /// The track stage of `track` in a scenario with static wheel load `wheel_load` (N).
+    pub fn new(
+        track: &ir::Track,
+        wheel_load: Option<f64>,
+        measurement: Option<Handle<Measurement>>,
+    ) -> Self {
+        let reads_load = matches!(
+            track.stiffness.as_ref().map(|s| &s.kind),
+            Some(StiffnessKind::StandIn {
+                wheel_load: None,
+                ..
+            })
+        );
+        TrackStage {
+            track: track.clone(),
+            wheel_load: wheel_load.filter(|_| reads_load),
+            measurement,
+        }
+    }
+}
+
+impl Stage<Exec> for TrackStage {
+    type Output = TrackOutput;
+
+    fn tag(&self) -> &'static str {
+        "fem-track"
+    }
+
+    fn label(&self) -> String {
+        format!("track {}", self.track.name)
+    }
+
+    fn span(&self) -> Span {
+        self.track.span
+    }
+
+    fn inputs(&self) -> Vec<StageId> {
+        self.measurement.iter().map(|h| h.id()).collect()
+    }
+
+    fn key(&self, h: &mut StageHasher) {
+        h.value(&self.track);
+        h.value(&self.wheel_load);
+    }
+
+    fn run(&self, inputs: &Outputs<'_>, ctx: &mut StageCtx) -> Result<TrackOutput, ExecError> {
+        let m = match self.measurement {
+            Some(h) => Some(need(inputs, h, self.track.span)?),
+            None => None,
+        };
+        build(&self.track, self.wheel_load, m, ctx)
+    }
+
+    fn estimate(&self, env: &Env) -> Estimate {
+        estimate::track(&self.track, estimate::benkelman_rows(&self.track, env))
+    }
 }
 
 /// The track for the dynamics stage: calibrated (Benkelman source), drawn (stand-in) or
@@ -81,109 +270,66 @@ pub fn calibrated_track(
     wheel_load: Option<f64>,
     ctx: &mut StageCtx,
 ) -> Result<(dvti_fem::Track, Option<Calibration>), ExecError> {
-    Ok(match build(track, wheel_load, ctx)? {
-        Built::Uniform(t) | Built::StandIn(t, _) => (t, None),
-        Built::Calibrated(c) => (c.track, Some(c.calibration)),
+    let out = run(track, wheel_load, ctx)?.output;
+    Ok(match out.source {
+        TrackSource::Calibrated(c) => (out.track, Some(c.calibration)),
+        _ => (out.track, None),
     })
 }
 
-/// Runs the stage and builds its report sections. `reports` selects the parts
-/// (`benkelman_statistics`, `calibration`, `deflection_lines`); empty means all.
+/// Runs a track's stages (its measurement, then the track) without a graph.
 pub fn run(
     track: &ir::Track,
     wheel_load: Option<f64>,
-    reports: &[Report],
     ctx: &mut StageCtx,
-) -> Result<StiffnessResult, ExecError> {
-    let mesh = fem_mesh(&track.mesh);
-    let id = report::file_id(&track.name);
-    let wants = |r: Report| reports.is_empty() || reports.contains(&r);
-    match build(track, wheel_load, ctx)? {
-        Built::Uniform(t) => Ok(StiffnessResult {
-            sections: vec![report::uniform_section(&id, track, &t)],
-            track: t,
-            mesh,
-            calibration: None,
-            stand_in: None,
-            data: Vec::new(),
-        }),
-        Built::StandIn(t, s) => Ok(StiffnessResult {
-            sections: vec![report::stand_in_section(&id, track, &s, track.span)?],
-            data: vec![(format!("{id}_stand_in"), to_json(&s))],
-            track: t,
-            mesh,
-            calibration: None,
-            stand_in: Some(s),
-        }),
-        Built::Calibrated(c) => {
-            let Calibrated {
-                track: t,
-                measured,
-                setup,
-                calibration,
-                note,
-            } = *c;
-            let mut sections = Vec::new();
-            if wants(Report::BenkelmanStatistics) {
-                sections.push(statistics::table17_section(&id, &measured)?);
-            }
-            let ctx_report = report::CalibrationReport {
-                id: &id,
-                track,
-                measured: &measured,
-                setup: &setup,
-                calibration: &calibration,
-                note: note.as_deref(),
-            };
-            if wants(Report::Calibration) {
-                sections.push(report::calibration_section(&ctx_report)?);
-            }
-            if wants(Report::DeflectionLines) {
-                sections.push(report::deflection_lines_section(&ctx_report)?);
-            }
-            Ok(StiffnessResult {
-                data: vec![(format!("{id}_calibration"), to_json(&calibration))],
-                track: t,
-                mesh,
-                calibration: Some(calibration),
-                stand_in: None,
-                sections,
-            })
-        }
-    }
-}
-
-fn to_json<T: serde::Serialize>(v: &T) -> serde_json::Value {
-    serde_json::to_value(v).unwrap_or(serde_json::Value::Null)
+) -> Result<TrackRun, ExecError> {
+    let measurement = measure(track, ctx)?;
+    let output = build(track, wheel_load, measurement.as_ref(), ctx)?;
+    Ok(TrackRun {
+        measurement,
+        output,
+    })
 }
 
 fn build(
     track: &ir::Track,
     wheel_load: Option<f64>,
+    measurement: Option<&Measurement>,
     ctx: &mut StageCtx,
-) -> Result<Built, ExecError> {
+) -> Result<TrackOutput, ExecError> {
+    let mesh = fem_mesh(&track.mesh);
     let Some(source) = &track.stiffness else {
-        return convert::uniform_track(track).map(Built::Uniform);
+        return Ok(TrackOutput {
+            track: convert::uniform_track(track)?,
+            mesh,
+            source: TrackSource::Uniform,
+        });
     };
     match &source.kind {
-        StiffnessKind::Benkelman {
-            file,
-            wheel_load: declared,
-        } => {
-            let measured = benkelman::read(file, *declared, track, ctx)?;
-            let setup = convert::calibration_setup(track, &measured)?;
-            let (calibration, note) = calibrate(track, &measured, &setup, source.span, ctx)?;
+        StiffnessKind::Benkelman { .. } => {
+            let Some(m) = measurement else {
+                return Err(ExecError::at(
+                    source.span,
+                    "internal",
+                    format!("track `{}` was calibrated without its measurement", track.name),
+                    "this is a bug in dvti's stage graph",
+                ));
+            };
+            let (calibration, note) = calibrate(track, &m.measured, &m.setup, source.span, ctx)?;
             let overhang = track.overhang.unwrap_or(DEFAULT_OVERHANG);
             let t = calibration
-                .track(&setup, overhang)
+                .track(&m.setup, overhang)
                 .map_err(|e| super::fields::fem_error(track, e, track.span, "calibrated track"))?;
-            Ok(Built::Calibrated(Box::new(Calibrated {
+            let lines = lines::simulated(&calibration, &m.setup);
+            Ok(TrackOutput {
                 track: t,
-                measured,
-                setup,
-                calibration,
-                note,
-            })))
+                mesh,
+                source: TrackSource::Calibrated(Box::new(CalibratedTrack {
+                    calibration,
+                    note,
+                    lines,
+                })),
+            })
         }
         StiffnessKind::StandIn {
             sd,
@@ -214,7 +360,11 @@ fn build(
             };
             ctx.settings(format!("stiffness.{}.stand_in", track.name), &declared);
             let (t, s) = stand_in::draw(track, &declared, source.span)?;
-            Ok(Built::StandIn(t, s))
+            Ok(TrackOutput {
+                track: t,
+                mesh,
+                source: TrackSource::StandIn(s),
+            })
         }
     }
 }
@@ -235,7 +385,7 @@ fn calibrate(
         progress.set_position(p.step as u64);
         progress.set_message(format!(
             "calibration steps, RMS residual {} mm",
-            crate::report::format::significant(p.rms * 1e3, 3)
+            crate::format::significant(p.rms * 1e3, 3)
         ));
     };
     let result = match &track.calibration {
@@ -316,29 +466,10 @@ fn seats_at_bound(track: &ir::Track, seats: &[i64], of: usize) -> crate::diag::D
     )
 }
 
-/// What the loop needs of a track with a Benkelman source: the measured lines, the
-/// calibration model, and the least-squares calibrator's settings (the track's, or the FEM
-/// crate's defaults when it declares the dissertation procedure or nothing; the note says
-/// which). `None` when the track has no Benkelman source.
-pub fn loop_base(
-    track: &ir::Track,
-    ctx: &mut StageCtx,
-) -> Result<
-    Option<(
-        benkelman::Measured,
-        CalibrationSetup,
-        LeastSquaresParams,
-        String,
-    )>,
-    ExecError,
-> {
-    let Some(StiffnessKind::Benkelman { file, wheel_load }) =
-        track.stiffness.as_ref().map(|s| &s.kind)
-    else {
-        return Ok(None);
-    };
-    let measured = benkelman::read(file, *wheel_load, track, ctx)?;
-    let setup = convert::calibration_setup(track, &measured)?;
+/// What the loop needs of a track with a Benkelman source besides its measurement: the
+/// least-squares calibrator's settings (the track's, or the FEM crate's defaults when it
+/// declares the dissertation procedure or nothing) and a note saying which.
+pub fn loop_base(track: &ir::Track, ctx: &mut StageCtx) -> (LeastSquaresParams, String) {
     let mut params = LeastSquaresParams::default();
     let note = match &track.calibration {
         Some(ir::Calibration::LeastSquares {
@@ -365,7 +496,7 @@ pub fn loop_base(
         ),
     };
     ctx.settings(format!("loop.{}.base_calibration", track.name), &params);
-    Ok(Some((measured, setup, params, note)))
+    (params, note)
 }
 
 /// The calibrated layer the IR selects.

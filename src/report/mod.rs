@@ -1,5 +1,9 @@
 //! Report bundles: the only code in dvti that writes files.
 //!
+//! [`sections`] lays out the stages' typed outputs as report sections (pure functions, per
+//! declared report); [`bundle`] runs a file's stage graph and assembles the bundle from its
+//! outputs.
+//!
 //! A run builds a [`Bundle`] (sections of paragraphs, tables and figures, plus JSON data, a
 //! [`Manifest`] and [`Timing`]) and hands it to [`write_bundle`], which writes
 //!
@@ -19,13 +23,16 @@
 //! - [`format`]: deterministic number formatting (fixed decimals, no `-0.00`).
 //! - [`plot`]: SVG plots (line, log–log with marker lines, bars/histogram, heat map).
 
+pub mod bundle;
 pub mod escape;
-pub mod format;
+/// Deterministic number formatting, shared with the data readers and exec's messages.
+pub use crate::format;
 pub mod manifest;
 pub mod model;
 pub mod out_dir;
 pub mod plot;
 pub mod render;
+pub mod sections;
 mod swap;
 pub mod write;
 

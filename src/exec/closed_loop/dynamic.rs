@@ -1,72 +1,105 @@
 //! The loop on a wheel-load time series: the base model is a scenario's co-simulation
-//! (its vehicle, rails and run frame exactly as the `Simulate` stage sets them up), the
-//! measurement a `wheel_load_series(…)` file, and the candidates the dynamic effects of the
-//! library (a wheel flat is fitted; discrete support, dipped joints and stiffness transitions
-//! are tested for).
+//! (its vehicle, rails and run frame exactly as the `Simulate` stage sets them up, from the
+//! same geometry, frame and modal track stages), the measurement a `wheel_load_series(…)`
+//! file, and the candidates the dynamic effects of the library (a wheel flat is fitted;
+//! discrete support, dipped joints and stiffness transitions are tested for).
 
-use super::dynamic_report::{dynamic_loop_sections, DynamicSeries};
 use super::run::declared_name;
 use crate::data::read_wheel_load;
 use crate::exec::dynamics::setup::cosim_setup;
-use crate::exec::dynamics::track::spacing_of;
-use crate::exec::runner::run_plan;
-use crate::exec::stiffness::file_id;
-use crate::exec::{ExecError, Outcome, StageCtx};
+use crate::exec::dynamics::simulate::check_extent;
+use crate::exec::dynamics::track::{fewer_modes, spacing_of};
+use crate::exec::dynamics::{FrameOutput, ModalTracks};
+use crate::exec::geometry::GeometryOutput;
+use crate::exec::{ExecError, StageCtx};
 use crate::ir::{ClosedLoop, DataFile, Scenario};
-use crate::plan::{plan_scenario, StageKind};
-use crate::report::Section;
 use crate::syntax::Span;
-use dvti_loop::effects::dynamic::{WheelLoadModel, WheelLoadSeries};
+use dvti_loop::dynamic_loop::DynamicStats;
+use dvti_loop::effects::dynamic::{
+    DynamicCandidate, DynamicSetup, WheelLoadModel, WheelLoadSeries,
+};
 use dvti_loop::effects::Candidate;
 use dvti_loop::structure::StructureParams;
-use dvti_loop::{CosimWheelLoad, DynamicParams, LoopError};
+use dvti_loop::{CosimWheelLoad, DynamicParams, DynamicReport, LoopError};
 use std::sync::Arc;
 
+/// The series behind a dynamic report (N, at `sample_rate`): the measured wheel load, the
+/// base model's prediction (no candidate effect) and the final model's prediction.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DynamicSeries {
+    /// Sample rate (Hz).
+    pub sample_rate: f64,
+    /// Measured wheel load (N).
+    pub measured: Vec<f64>,
+    /// Base model (N).
+    pub base: Vec<f64>,
+    /// Final model, with the effects the loop added (N).
+    pub fitted: Vec<f64>,
+}
+
+/// What a loop on a wheel-load series found.
+#[derive(Debug)]
+pub struct WheelLoadLoop {
+    /// The measured file as read.
+    pub file: String,
+    /// The column read.
+    pub column: String,
+    /// The loop's report (candidates named as declared).
+    pub report: DynamicReport,
+    /// Its work counters.
+    pub stats: DynamicStats,
+    /// Measured, base and final series.
+    pub series: DynamicSeries,
+    /// The declared candidates that are static effects (not applicable to a series).
+    pub skipped: Vec<String>,
+}
+
+/// The scenario's stages the base model is set up from.
+pub(super) struct Base<'a> {
+    pub geometry: Option<&'a GeometryOutput>,
+    pub frame: &'a FrameOutput,
+    pub track_modes: Option<&'a ModalTracks>,
+}
+
+/// The measured series as the loop declares it.
+pub(super) struct Series<'a> {
+    pub file: &'a DataFile,
+    pub wheel: &'a str,
+    pub filtered: bool,
+    pub span: Span,
+}
+
 /// Runs a wheel-load loop.
-pub fn wheel_load_loop(
+pub(super) fn wheel_load_loop(
     l: &ClosedLoop,
     sc: &Scenario,
-    file: &DataFile,
-    wheel: &str,
-    filtered: bool,
-    series_span: Span,
-) -> Result<Outcome, ExecError> {
-    let mut ctx = StageCtx::default();
-    ctx.input(&file.written, &file.path);
-    let measured = read_wheel_load(&file.path, wheel, filtered)?;
-
-    // The base scenario's stages (geometry, modal track, and its own simulation).
-    let plan = plan_scenario(sc);
-    let sim_id = plan
-        .stages
-        .iter()
-        .position(|s| matches!(s.kind, StageKind::Simulate(_)))
-        .ok_or_else(|| {
-            ExecError::at(
-                l.span,
-                "loop",
-                format!("scenario `{}` has no simulation stage", sc.name),
-                "use a scenario with `model = rigid` or `model = flexible`",
-            )
-        })?;
-    let t0 = std::time::Instant::now();
-    let base_run = run_plan(&plan, &[sc])?;
-    ctx.merge(base_run.outcome.ctx);
-    let setup = cosim_setup(&plan, sim_id, sc, &base_run.outputs)?;
-    let err = |e: LoopError| loop_error(e, l, series_span);
+    declared: &Series<'_>,
+    base: &Base<'_>,
+    ctx: &mut StageCtx,
+) -> Result<WheelLoadLoop, ExecError> {
+    ctx.input(&declared.file.written, &declared.file.path);
+    let measured = read_wheel_load(&declared.file.path, declared.wheel, declared.filtered)?;
+    let profile = base.geometry.map(|g| g.profile.as_ref());
+    check_extent(sc, base.frame, profile)?;
+    let built = base.track_modes.and_then(|m| m.at(sc.track_position));
+    if let Some(b) = built.filter(|b| b.stats.n_modes < sc.track_modes) {
+        ctx.warn(fewer_modes(sc, sc.track_modes, b));
+    }
+    let setup = cosim_setup(sc, profile, built, base.frame.frame)?;
+    let err = |e: LoopError| loop_error(e, l, declared.span);
     let model = CosimWheelLoad::new(
         Arc::new(setup.converted.vehicle.clone()),
         setup.rails.clone(),
         setup.params(setup.dt),
-        wheel,
-        filtered,
+        declared.wheel,
+        declared.filtered,
     )
     .map_err(err)?;
     let spacing = sc.track.as_ref().map(spacing_of);
     let dsetup = model
         .dynamic_setup(spacing, &dvti_dyn::ModesParams::default())
         .map_err(err)?;
-    let candidates: Vec<_> = l
+    let candidates: Vec<DynamicCandidate> = l
         .candidates
         .iter()
         .filter_map(|e| match &e.candidate {
@@ -96,79 +129,79 @@ pub fn wheel_load_loop(
         sample_rate: measured.sample_rate_hz,
         values: measured.load_n.clone(),
     };
-    let (mut report, stats) =
-        dvti_loop::run_dynamic_loop(&series, &model, &dsetup, &candidates, &params).map_err(err)?;
-    let n = series.values.len();
-    let base = model
-        .wheel_load(&vec![0.0; n], series.sample_rate)
-        .map_err(err)?;
-    // The final model: the flat (if chosen) under the wheel and the dip (if chosen) in the rail.
-    let excitation = match &report.flat {
-        Some(f) => f.flat.excitation(dsetup.speed, series.sample_rate, n),
-        None => vec![0.0; n],
-    };
-    let fitted = match (&report.dip, &report.flat) {
-        (Some(d), _) => model
-            .wheel_load_with_rail_dip(&excitation, &d.dip, series.sample_rate)
-            .map_err(err)?
-            .ok_or_else(|| {
-                ExecError::at(
-                    l.span,
-                    "loop",
-                    "the wheel-load model cannot take the chosen rail dip",
-                    "report this: the co-simulation model supports rail dips",
-                )
-            })?,
-        (None, Some(_)) => model
-            .wheel_load(&excitation, series.sample_rate)
-            .map_err(err)?,
-        (None, None) => base.clone(),
-    };
-    let wall = t0.elapsed();
+    let fit = fit_series(&series, &model, &dsetup, &candidates, &params)
+        .map_err(err)?
+        .ok_or_else(|| {
+            ExecError::at(
+                l.span,
+                "loop",
+                "the wheel-load model cannot take the chosen rail dip",
+                "report this: the co-simulation model supports rail dips",
+            )
+        })?;
+    let mut report = fit.report;
     for row in &mut report.rows {
         if let Some(name) = declared_name(l, &row.candidate) {
             row.candidate = name;
         }
     }
-    let id = file_id(&l.name);
-    let mut head = Section::new(format!("Loop `{}`", l.name)).paragraph(format!(
-        "Measured: `{}`, column `{}` ({} samples at {} Hz). Base model: scenario `{}` \
-         (its vehicle, track and irregularity; {} co-simulation runs, {} reused). \
-         Candidates: {}.",
-        measured.file,
-        measured.column,
-        n,
-        crate::report::format::trimmed(series.sample_rate, 3),
-        sc.name,
-        stats.model_runs,
-        stats.reused_runs,
-        l.candidates
-            .iter()
-            .map(|e| format!("`{}`", e.name))
-            .collect::<Vec<_>>()
-            .join(", "),
-    ));
-    if !skipped.is_empty() {
-        head = head.paragraph(format!(
-            "Not applicable to a wheel-load series (static deflection-line effects): {}.",
-            skipped.join(", ")
-        ));
-    }
-    let mut sections = vec![head];
-    let data_series = DynamicSeries {
-        sample_rate: series.sample_rate,
-        measured: series.values,
+    Ok(WheelLoadLoop {
+        file: measured.file,
+        column: measured.column,
+        report,
+        stats: fit.stats,
+        series: DynamicSeries {
+            sample_rate: series.sample_rate,
+            measured: series.values,
+            base: fit.base,
+            fitted: fit.fitted,
+        },
+        skipped,
+    })
+}
+
+/// The loop's result and the base and final models' predictions of the series.
+struct Fit {
+    report: DynamicReport,
+    stats: DynamicStats,
+    base: Vec<f64>,
+    fitted: Vec<f64>,
+}
+
+/// The dvti-loop call: the loop over the measured series, then the base model's prediction
+/// and the final model's (the flat, if chosen, under the wheel and the dip, if chosen, in the
+/// rail). `None` when the model cannot take the chosen rail dip.
+fn fit_series(
+    series: &WheelLoadSeries,
+    model: &CosimWheelLoad,
+    dsetup: &DynamicSetup,
+    candidates: &[DynamicCandidate],
+    params: &DynamicParams,
+) -> Result<Option<Fit>, LoopError> {
+    let (report, stats) =
+        dvti_loop::run_dynamic_loop(series, model, dsetup, candidates, params)?;
+    let n = series.values.len();
+    let base = model.wheel_load(&vec![0.0; n], series.sample_rate)?;
+    let excitation = match &report.flat {
+        Some(f) => f.flat.excitation(dsetup.speed, series.sample_rate, n),
+        None => vec![0.0; n],
+    };
+    let fitted = match (&report.dip, &report.flat) {
+        (Some(d), _) => {
+            match model.wheel_load_with_rail_dip(&excitation, &d.dip, series.sample_rate)? {
+                Some(f) => f,
+                None => return Ok(None),
+            }
+        }
+        (None, Some(_)) => model.wheel_load(&excitation, series.sample_rate)?,
+        (None, None) => base.clone(),
+    };
+    Ok(Some(Fit {
+        report,
+        stats,
         base,
         fitted,
-    };
-    sections.extend(dynamic_loop_sections(&id, &report, &data_series, l.span)?);
-    let data = serde_json::json!({ "report": report, "stats": stats });
-    Ok(Outcome {
-        sections,
-        data: vec![(format!("{id}_loop"), data)],
-        ctx,
-        timing: vec![(format!("loop {}", l.name), wall)],
-    })
+    }))
 }
 
 /// A loop error at the loop (model problems at the measured series' call).

@@ -1,35 +1,34 @@
-//! Runs one `loop` block: reads the measurement, sets up the base model from the track's
-//! declaration, calls [`dvti_loop::run_loop`] and turns its report into sections.
+//! Runs a `loop` on Benkelman deflection lines: the track's measurement and calibration
+//! model, the least-squares settings of its base model, and [`dvti_loop::run_loop`].
 
-use super::report::static_loop_sections;
 use crate::exec::stiffness::benkelman::Measured;
-use crate::exec::stiffness::{self, file_id};
-use crate::exec::{ExecError, Outcome, StageCtx};
-use crate::ir::{ClosedLoop, LoopSubject};
-use crate::report::Section;
+use crate::exec::stiffness::{self, Measurement};
+use crate::exec::{ExecError, StageCtx};
+use crate::ir::ClosedLoop;
 use dvti_loop::structure::StructureParams;
-use dvti_loop::{Candidate, LoopError, LoopParams, LoopReport, LoopSetup, NoiseModel};
+use dvti_loop::{Candidate, LoopError, LoopParams, LoopReport, LoopSetup, LoopStats, NoiseModel};
 
-/// Runs `l` and returns its sections, data sets (`data/<loop>_loop.json`: the whole
-/// [`LoopReport`] and the work counters) and what it used.
-pub fn run_closed_loop(l: &ClosedLoop) -> Result<Outcome, ExecError> {
-    match &l.subject {
-        LoopSubject::Deflection { track } => deflection_loop(l, track),
-        LoopSubject::WheelLoad {
-            scenario,
-            file,
-            wheel,
-            filtered,
-            span,
-        } => super::dynamic::wheel_load_loop(l, scenario, file, wheel, *filtered, *span),
-    }
+/// What a loop on deflection lines found.
+#[derive(Debug)]
+pub struct DeflectionLoop {
+    /// The measured file's name.
+    pub measured: String,
+    /// How the base model is fitted, in words.
+    pub note: String,
+    /// The loop's report (candidates named as declared).
+    pub report: LoopReport,
+    /// Its work counters.
+    pub stats: LoopStats,
 }
 
 /// The loop on Benkelman deflection lines.
-fn deflection_loop(l: &ClosedLoop, track: &crate::ir::Track) -> Result<Outcome, ExecError> {
-    let mut ctx = StageCtx::default();
-    let Some((measured, calibration, least_squares, note)) = stiffness::loop_base(track, &mut ctx)?
-    else {
+pub(super) fn deflection_loop(
+    l: &ClosedLoop,
+    track: &crate::ir::Track,
+    measurement: Option<&Measurement>,
+    ctx: &mut StageCtx,
+) -> Result<DeflectionLoop, ExecError> {
+    let Some(m) = measurement else {
         return Err(ExecError::at(
             l.span,
             "loop",
@@ -37,6 +36,8 @@ fn deflection_loop(l: &ClosedLoop, track: &crate::ir::Track) -> Result<Outcome, 
             "give the measurement: `measured = benkelman(\"lines.csv\", wheel_load = 85 kN)`",
         ));
     };
+    let (least_squares, note) = stiffness::loop_base(track, ctx);
+    let measured = &m.measured;
     if let Some(w) = folds_warning(l, measured.data.n_rail_seats()) {
         ctx.warn(w);
     }
@@ -59,13 +60,11 @@ fn deflection_loop(l: &ClosedLoop, track: &crate::ir::Track) -> Result<Outcome, 
     ctx.settings(format!("loop.{}", l.name), &params);
     ctx.settings(format!("loop.{}.candidates", l.name), &l.candidates);
     let setup = LoopSetup {
-        calibration,
+        calibration: m.setup.clone(),
         least_squares,
     };
-    let t0 = std::time::Instant::now();
     let (mut report, stats) = dvti_loop::run_loop(&measured.data, &setup, &candidates, &params)
-        .map_err(|e| loop_error(e, l, &measured))?;
-    let wall = t0.elapsed();
+        .map_err(|e| loop_error(e, l, measured))?;
     rename_candidates(&mut report, l);
     for (what, v) in [
         ("RMS error before", report.before.rms),
@@ -80,38 +79,11 @@ fn deflection_loop(l: &ClosedLoop, track: &crate::ir::Track) -> Result<Outcome, 
             ));
         }
     }
-    let id = file_id(&l.name);
-    let mut head = Section::new(format!("Loop `{}`", l.name)).paragraph(format!(
-        "Measured: `{}` ({} points). Base model: track `{}`. {note} Candidates: {}. \
-         Work: {} rounds, {} full fits, {} cross-validation fits, {} LM steps ({} rejected), \
-         {} factorisations.",
-        measured.name,
-        report.n_points,
-        track.name,
-        l.candidates
-            .iter()
-            .map(|e| format!("`{}`", e.name))
-            .collect::<Vec<_>>()
-            .join(", "),
-        stats.rounds,
-        stats.fits,
-        stats.cv_fits,
-        stats.lm_iterations,
-        stats.lm_rejected,
-        stats.factorizations,
-    ));
-    if report.chosen.is_empty() {
-        head = head
-            .paragraph("No candidate effect is justified by the evidence: the base model stands.");
-    }
-    let mut sections = vec![head];
-    sections.extend(static_loop_sections(&id, &report, l.span)?);
-    let data = serde_json::json!({ "report": report, "stats": stats });
-    Ok(Outcome {
-        sections,
-        data: vec![(format!("{id}_loop"), data)],
-        ctx,
-        timing: vec![(format!("loop {}", l.name), wall)],
+    Ok(DeflectionLoop {
+        measured: measured.name.clone(),
+        note,
+        report,
+        stats,
     })
 }
 

@@ -3,37 +3,16 @@
 //! irregularity under every rail, the run frame, the time step and the base co-simulation
 //! parameters (with the declared wheel defects).
 
-use super::frame::RunFrame;
+use super::frame::{missing_track, missing_vehicle, FrameSpec, RunFrame};
 use super::simulate::{step_grid, DEFAULT_DT, QUASI_STATIC_STEP};
-use super::track::{frame_of, profile_of, BuiltTrack};
+use super::track::BuiltTrack;
 use super::vehicle::convert;
-use crate::exec::runner::StageOutput;
 use crate::exec::ExecError;
 use crate::ir;
-use crate::plan::{Plan, StageKind};
 use dvti_dyn::{
     BodyKind, BodyPoint, CosimParams, Profile, RailInput, RailPointRequest, RunKind, TrackModel,
 };
 use std::sync::Arc;
-
-/// The modal track built for this scenario's track position.
-fn track_input<'a>(
-    plan: &Plan,
-    id: usize,
-    sc: &ir::Scenario,
-    outputs: &'a [StageOutput],
-) -> Option<&'a Arc<BuiltTrack>> {
-    plan.stages[id]
-        .inputs
-        .iter()
-        .find_map(|&j| match (&plan.stages[j].kind, outputs.get(j)) {
-            (StageKind::TrackModes { .. }, Some(StageOutput::Dyn(d))) => d
-                .tracks
-                .iter()
-                .find(|b| b.track_position.to_bits() == sc.track_position.to_bits()),
-            _ => None,
-        })
-}
 
 /// Interview points for rail deflection: seats at ¼, ½ and ¾ of the region's part inside the
 /// evaluation window (or of the window).
@@ -91,38 +70,23 @@ impl CosimSetup<'_> {
     }
 }
 
-/// Sets up the simulation of `sc` (stage `id` of `plan`) from its stages' outputs.
+/// Sets up the simulation of `sc` from its stages' outputs: the geometry `profile`, the
+/// modal track built for its track position and its run frame.
 pub fn cosim_setup<'a>(
-    plan: &Plan,
-    id: usize,
     sc: &'a ir::Scenario,
-    outputs: &'a [StageOutput],
+    profile: Option<&dvti_signal::Profile>,
+    track: Option<&'a Arc<BuiltTrack>>,
+    frame: RunFrame,
 ) -> Result<CosimSetup<'a>, ExecError> {
-    let v = sc.vehicle.as_ref().ok_or_else(|| {
-        ExecError::at(
-            sc.span,
-            "missing_vehicle",
-            format!("scenario `{}` simulates without a vehicle", sc.name),
-            "declare `vehicle = locomotive_bobo`",
-        )
-    })?;
+    let v = sc
+        .vehicle
+        .as_ref()
+        .ok_or_else(|| missing_vehicle(&FrameSpec::of(sc)))?;
     let c = convert(v)?;
     let built = match sc.model {
         ir::Model::Rigid => None,
-        _ => Some(track_input(plan, id, sc, outputs).ok_or_else(|| {
-            ExecError::at(
-                sc.span,
-                "missing_track",
-                format!(
-                    "scenario `{}` runs on flexible track but has no modal track",
-                    sc.name
-                ),
-                "declare `track = …` (model = flexible and quasi_static need one)",
-            )
-        })?),
+        _ => Some(track.ok_or_else(|| missing_track(&FrameSpec::of(sc)))?),
     };
-    let profile = profile_of(plan, id, outputs);
-    let frame = frame_of(sc, profile, built.map(|b| b.region))?;
     let model = built.map_or_else(|| Arc::new(TrackModel::Rigid), |b| b.model.clone());
     let irregularity = profile.map(Profile::from_signal);
     let rail = RailInput {

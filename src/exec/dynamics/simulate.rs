@@ -15,18 +15,19 @@
 //! - The static wheel load of the DLF is the scenario's `wheel_load` (the dissertation's
 //!   105 kN), else each wheel's own static load.
 
-use super::frame::RunFrame;
+use super::frame::{FrameOutput, RunFrame};
 use super::post::{self, Distribution, Spectrum, PERCENTILE};
 use super::setup::{cosim_setup, CosimSetup};
-use super::track::spacing_of;
+use super::track::{fewer_modes, spacing_of, ModalTracks};
 use super::vehicle::vehicle_error;
-use super::{file_id, modes_for, report, DynOutput};
 use crate::diag::Diagnostic;
-use crate::exec::runner::StageOutput;
-use crate::exec::{check_finite, ExecError, StageCtx};
+use crate::exec::estimate::{self, Env, Estimate};
+use crate::exec::geometry::GeometryOutput;
+use crate::exec::{check_finite, need, Exec, ExecError, StageCtx};
+use crate::format::significant;
 use crate::ir;
-use crate::plan::Plan;
-use crate::report::format::significant;
+use crate::plan::{Handle, Outputs, Stage, StageHasher, StageId};
+use crate::syntax::Span;
 use dvti_dyn::{
     simulate, ContactLoss, CosimStats, DynError, PostParams, WheelHistory, WheelStatistics,
 };
@@ -150,8 +151,6 @@ pub struct TrackInfo {
     pub seats: usize,
     /// Region seats, run coordinates, m.
     pub region: (f64, f64),
-    /// Runs sharing the condensed track.
-    pub shared_by: usize,
 }
 
 impl SimulationResult {
@@ -234,49 +233,144 @@ fn sim_error(sc: &ir::Scenario, v: &ir::Vehicle, e: DynError) -> ExecError {
     }
 }
 
-/// Runs the stage.
-pub fn run(
-    plan: &Plan,
-    id: usize,
+/// The `Simulate` stage of one run.
+pub struct SimulateStage {
+    /// The run's scenario.
+    pub scenario: Arc<ir::Scenario>,
+    /// Keep the signals (position, forces, deflections) in the output: a study's runs keep
+    /// statistics and spectra only, as the signals would hold memory for every run.
+    pub keep_signals: bool,
+    /// The geometry stage.
+    pub geometry: Option<Handle<GeometryOutput>>,
+    /// The run's frame.
+    pub frame: Handle<FrameOutput>,
+    /// The modal tracks (flexible and quasi-static runs).
+    pub track_modes: Option<Handle<ModalTracks>>,
+}
+
+impl Stage<Exec> for SimulateStage {
+    type Output = SimulationResult;
+
+    fn tag(&self) -> &'static str {
+        "simulate"
+    }
+
+    fn label(&self) -> String {
+        format!("simulate {}", self.scenario.name)
+    }
+
+    fn span(&self) -> Span {
+        self.scenario.span
+    }
+
+    fn inputs(&self) -> Vec<StageId> {
+        let mut v: Vec<StageId> = self.geometry.iter().map(|h| h.id()).collect();
+        v.push(self.frame.id());
+        v.extend(self.track_modes.iter().map(|h| h.id()));
+        v
+    }
+
+    fn key(&self, h: &mut StageHasher) {
+        h.value(self.scenario.as_ref());
+        h.value(&self.keep_signals);
+    }
+
+    fn run(&self, inputs: &Outputs<'_>, ctx: &mut StageCtx) -> Result<SimulationResult, ExecError> {
+        let sc = self.scenario.as_ref();
+        let f = need(inputs, self.frame, sc.span)?;
+        let profile = match self.geometry {
+            Some(h) => Some(need(inputs, h, sc.span)?.profile.as_ref()),
+            None => None,
+        };
+        check_extent(sc, f, profile)?;
+        let built = match self.track_modes {
+            Some(h) => need(inputs, h, sc.span)?.at(sc.track_position),
+            None => None,
+        };
+        if let Some(b) = built.filter(|b| b.stats.n_modes < sc.track_modes) {
+            ctx.warn(fewer_modes(sc, sc.track_modes, b));
+        }
+        let setup = cosim_setup(sc, profile, built, f.frame)?;
+        run(sc, &setup, self.keep_signals, ctx)
+    }
+
+    fn estimate(&self, env: &Env) -> Estimate {
+        let sc = self.scenario.as_ref();
+        estimate::simulate(
+            &self.label(),
+            sc,
+            sc.track
+                .as_ref()
+                .and_then(|t| estimate::benkelman_rows(t, env)),
+        )
+    }
+}
+
+/// The frame was planned from the geometry's extent before the geometry was evaluated: the
+/// profile must lie exactly there.
+pub(crate) fn check_extent(
     sc: &ir::Scenario,
-    outputs: &[StageOutput],
+    f: &FrameOutput,
+    profile: Option<&dvti_signal::Profile>,
+) -> Result<(), ExecError> {
+    let actual = profile.map(|p| (p.start_m, p.end_m()));
+    let same = match (f.geometry, actual) {
+        (None, None) => true,
+        (Some(a), Some(b)) => a.0.to_bits() == b.0.to_bits() && a.1.to_bits() == b.1.to_bits(),
+        _ => false,
+    };
+    if same {
+        return Ok(());
+    }
+    Err(ExecError::at(
+        sc.span,
+        "internal",
+        format!(
+            "scenario `{}`: the geometry covers {actual:?} m, not the {:?} m its run was \
+             planned for",
+            sc.name, f.geometry
+        ),
+        "this is a bug in dvti's planning of the geometry's extent; please report it",
+    ))
+}
+
+/// An integrated run before post-processing.
+struct Integrated {
+    out: dvti_dyn::CosimOutput,
+    stats: CosimStats,
+    dt: f64,
+    decimation: usize,
+    replaced: Option<f64>,
+}
+
+/// Integrates the run, replacing an undeclared step the contact cannot take once by 90 % of
+/// the largest admissible one.
+fn integrate(
+    sc: &ir::Scenario,
+    setup: &CosimSetup<'_>,
     ctx: &mut StageCtx,
-) -> Result<DynOutput, ExecError> {
-    let setup = cosim_setup(plan, id, sc, outputs)?;
-    let CosimSetup {
-        ir_vehicle: v,
-        converted: ref c,
-        built,
-        ref frame,
-        ref rails,
-        quasi,
-        mut dt,
-        decimation: mut n_dec,
-        declared_dt: declared,
-        ..
-    } = setup;
-    let frame = *frame;
+) -> Result<Integrated, ExecError> {
+    let (v, c, quasi) = (setup.ir_vehicle, &setup.converted, setup.quasi);
+    let (mut dt, mut n_dec, declared) = (setup.dt, setup.decimation, setup.declared_dt);
     if let (Some(f), Some(_), false) = (sc.simulation_frequency, declared, quasi) {
         let realised = 1.0 / (dt * n_dec as f64);
         if (realised - f).abs() > 1e-9 * f {
             ctx.warn(output_rate_warning(sc, f, realised, dt));
         }
     }
-    let params_for = |dt: f64| setup.params(dt);
     let mut replaced = None;
-    let mut params = params_for(dt);
-    let first = simulate(&c.vehicle, rails, &params);
+    let mut params = setup.params(dt);
+    let first = simulate(&c.vehicle, &setup.rails, &params);
     let (out, stats) = match first {
         Err(DynError::StepTooCoarse { max_step, .. }) if declared.is_none() && !quasi => {
             replaced = Some(dt);
             (dt, n_dec) = step_grid(0.9 * max_step, sc.simulation_frequency, false);
-            params = params_for(dt);
-            simulate(&c.vehicle, rails, &params).map_err(|e| sim_error(sc, v, e))?
+            params = setup.params(dt);
+            simulate(&c.vehicle, &setup.rails, &params).map_err(|e| sim_error(sc, v, e))?
         }
         other => other.map_err(|e| sim_error(sc, v, e))?,
     };
     ctx.settings(format!("simulate.{}", sc.name), &params);
-
     if out.wheels.is_empty() {
         return Err(ExecError::at(
             v.span,
@@ -285,11 +379,25 @@ pub fn run(
             "declare at least one `wheelset`",
         ));
     }
-    // Filter at the integration rate, then decimate.
-    let rate = out.sample_rate_hz;
-    let raw: Vec<&[f64]> = out.wheels.iter().map(|w| w.force.as_slice()).collect();
-    let filter = (!quasi).then_some((sc.filter_cutoff, sc.filter_order));
-    // Mirrored wheels carry their twin's force exactly: filter each distinct history once.
+    Ok(Integrated {
+        out,
+        stats,
+        dt,
+        decimation: n_dec,
+        replaced,
+    })
+}
+
+/// Every wheel's force low-pass filtered at the integration rate (quasi-static: raw), checked
+/// finite. Mirrored wheels carry their twin's force exactly, so each distinct history is
+/// filtered once: returns the distinct filtered histories and each wheel's index into them.
+fn filtered(
+    sc: &ir::Scenario,
+    run: &Integrated,
+    filter: Option<(f64, usize)>,
+) -> Result<(Vec<Vec<f64>>, Vec<usize>), ExecError> {
+    let rate = run.out.sample_rate_hz;
+    let raw: Vec<&[f64]> = run.out.wheels.iter().map(|w| w.force.as_slice()).collect();
     let mut index = vec![0usize; raw.len()];
     let mut distinct: Vec<&[f64]> = Vec::new();
     for i in 0..raw.len() {
@@ -315,15 +423,32 @@ pub fn run(
         })?,
         None => distinct.iter().map(|d| d.to_vec()).collect(),
     };
-    for (w, &k) in out.wheels.iter().zip(&index) {
-        let f = &filtered_distinct[k];
+    for (w, &k) in run.out.wheels.iter().zip(&index) {
         check_finite(
-            f,
+            &filtered_distinct[k],
             &format!("simulate {}", sc.name),
             &format!("the force of wheel `{}`", w.name),
             sc.span,
         )?;
     }
+    Ok((filtered_distinct, index))
+}
+
+/// Runs the simulation set up by `setup` and post-processes it.
+pub fn run(
+    sc: &ir::Scenario,
+    setup: &CosimSetup<'_>,
+    keep_signals: bool,
+    ctx: &mut StageCtx,
+) -> Result<SimulationResult, ExecError> {
+    let v = setup.ir_vehicle;
+    let frame = setup.frame;
+    let quasi = setup.quasi;
+    let run = integrate(sc, setup, ctx)?;
+    let n_dec = run.decimation;
+    let filter = (!quasi).then_some((sc.filter_cutoff, sc.filter_order));
+    let (filtered_distinct, index) = filtered(sc, &run, filter)?;
+    let out = &run.out;
     let position = post::decimate(&out.position, n_dec);
     // Point samples of the contact force at the output rate (what a measuring wheelset
     // sampling at that rate records; no anti-alias filter).
@@ -340,6 +465,7 @@ pub fn run(
         .map(|&k| post::decimate(&filtered_distinct[k], n_dec))
         .collect();
     drop(filtered_distinct);
+    let rate = out.sample_rate_hz;
     let output_rate = rate / n_dec as f64;
     let post_params = PostParams {
         from_position: frame.window.0,
@@ -364,6 +490,41 @@ pub fn run(
                 .map_err(|e| sim_error(sc, v, e))?,
         );
     }
+    let signals = Signals {
+        position,
+        force,
+        raw_force,
+        output_rate,
+    };
+    let mut result = assemble(sc, setup, &run, wheels, signals, filter)?;
+    if !keep_signals {
+        result.position = Vec::new();
+        result.force = Vec::new();
+        result.deflection_series = Vec::new();
+    }
+    Ok(result)
+}
+
+/// The decimated signals of a run.
+struct Signals {
+    position: Vec<f64>,
+    force: Vec<Vec<f64>>,
+    raw_force: Vec<Vec<f64>>,
+    output_rate: f64,
+}
+
+/// The post-processed run: spectra and distribution of the reference wheel, rail deflections
+/// and body accelerations over the evaluation window, and the run's facts.
+fn assemble(
+    sc: &ir::Scenario,
+    setup: &CosimSetup<'_>,
+    run: &Integrated,
+    wheels: Vec<WheelStatistics>,
+    signals: Signals,
+    filter: Option<(f64, usize)>,
+) -> Result<SimulationResult, ExecError> {
+    let (out, frame, n_dec) = (&run.out, setup.frame, run.decimation);
+    let (position, force) = (&signals.position, &signals.force);
     let wheel_x: Vec<f64> = out.wheels.iter().map(|w| w.x_offset).collect();
     let reference_wheel =
         wheel_x
@@ -376,24 +537,23 @@ pub fn run(
         .map(spacing_of)
         .filter(|a| a.is_finite() && *a > 0.0);
     let passing = spacing.map(|a| frame.speed / a);
-    let (esd, esd_unfiltered) = if quasi {
+    let (esd, esd_unfiltered) = if setup.quasi {
         (Spectrum::default(), Spectrum::default())
     } else {
-        spectra(
-            &force[reference_wheel],
-            &position,
-            output_rate,
-            raw[reference_wheel],
-            &out.position,
-            rate,
-            &frame,
-            passing,
-        )
-        .map_err(|e| ExecError::solver(sc.span, "wheel-force spectrum", e))?
+        let reference = Reference {
+            filtered: &force[reference_wheel],
+            position,
+            rate: signals.output_rate,
+            raw: &out.wheels[reference_wheel].force,
+            raw_position: &out.position,
+            raw_rate: out.sample_rate_hz,
+        };
+        spectra(&reference, &frame, passing)
+            .map_err(|e| ExecError::solver(sc.span, "wheel-force spectrum", e))?
     };
     let ref_window = post::window(
         &force[reference_wheel],
-        &position,
+        position,
         frame.window.0,
         frame.window.1,
     );
@@ -404,56 +564,27 @@ pub fn run(
         .iter()
         .map(|d| post::decimate(&d.deflection, n_dec))
         .collect();
-    let deflections = out
-        .rail_deflection
-        .iter()
-        .map(|d| DeflectionPoint {
-            x: d.x,
-            max: post::window(&d.deflection, &out.position, frame.window.0, frame.window.1)
-                .into_iter()
-                .fold(f64::NEG_INFINITY, f64::max),
-        })
-        .collect();
-    let accelerations = out
-        .body_acceleration
-        .iter()
-        .map(|a| {
-            let w = post::window(
-                &a.acceleration,
-                &out.position,
-                frame.window.0,
-                frame.window.1,
-            );
-            let n = w.len().max(1) as f64;
-            AccelerationSummary {
-                body: a.body.clone(),
-                rms: (w.iter().map(|x| x * x).sum::<f64>() / n).sqrt(),
-                max_abs: w.iter().fold(0.0f64, |m, x| m.max(x.abs())),
-            }
-        })
-        .collect();
     let critical = out
         .critical_speed
         .iter()
         .flatten()
         .copied()
         .reduce(f64::min);
-    let mut result = SimulationResult {
+    Ok(SimulationResult {
         scenario: sc.name.clone(),
         model: sc.model,
-        vehicle: v.name.clone(),
+        vehicle: setup.ir_vehicle.name.clone(),
         frame,
-        dt_s: dt,
-        output_rate_hz: output_rate,
+        dt_s: run.dt,
+        output_rate_hz: signals.output_rate,
         decimation: n_dec,
-        replaced_step_s: replaced,
-        track_kind: rails[0].track.kind().to_string(),
-        track: built.map(|b| TrackInfo {
+        replaced_step_s: run.replaced,
+        track_kind: setup.rails[0].track.kind().to_string(),
+        track: setup.built.map(|b| TrackInfo {
             name: b.track.clone(),
             modes: b.stats.n_modes,
             seats: b.seats,
             region: b.region,
-            shared_by: b.users.len(),
         }),
         sleeper_spacing_m: spacing,
         sleeper_passing_hz: passing,
@@ -471,52 +602,71 @@ pub fn run(
         above_critical_speed: !out.warnings.is_empty(),
         contact_frequency_hz: out.contact_frequency_hz,
         max_step_s: out.max_step,
-        stats,
-        deflections,
-        accelerations,
-        position,
-        force,
-        raw_force,
+        stats: run.stats.clone(),
+        deflections: deflections(out, &frame),
+        accelerations: accelerations(out, &frame),
+        position: signals.position,
+        force: signals.force,
+        raw_force: signals.raw_force,
         deflection_series,
-    };
-    drop(out);
-    let mut dyn_out = DynOutput::default();
-    if !plan.runs.is_empty() {
-        // A study keeps statistics and spectra only; the signals would hold memory for
-        // every run of the sweep.
-        result.position = Vec::new();
-        result.force = Vec::new();
-        result.deflection_series = Vec::new();
-    } else {
-        let markers = modes_for(plan, outputs, v)
-            .map(|m| m.markers())
-            .unwrap_or_default();
-        dyn_out.sections = report::sections(sc, &result, &markers)?;
-        dyn_out.data.push((
-            format!("{}_simulation", file_id(&sc.name)),
-            serde_json::to_value(&result).unwrap_or(serde_json::Value::Null),
-        ));
-    }
-    dyn_out.simulation = Some(Arc::new(result));
-    Ok(dyn_out)
+    })
+}
+
+/// Largest rail deflection at each interview point over the evaluation window.
+fn deflections(out: &dvti_dyn::CosimOutput, frame: &RunFrame) -> Vec<DeflectionPoint> {
+    out.rail_deflection
+        .iter()
+        .map(|d| DeflectionPoint {
+            x: d.x,
+            max: post::window(&d.deflection, &out.position, frame.window.0, frame.window.1)
+                .into_iter()
+                .fold(f64::NEG_INFINITY, f64::max),
+        })
+        .collect()
+}
+
+/// RMS and largest body-centre accelerations over the evaluation window.
+fn accelerations(out: &dvti_dyn::CosimOutput, frame: &RunFrame) -> Vec<AccelerationSummary> {
+    out.body_acceleration
+        .iter()
+        .map(|a| {
+            let w = post::window(
+                &a.acceleration,
+                &out.position,
+                frame.window.0,
+                frame.window.1,
+            );
+            let n = w.len().max(1) as f64;
+            AccelerationSummary {
+                body: a.body.clone(),
+                rms: (w.iter().map(|x| x * x).sum::<f64>() / n).sqrt(),
+                max_abs: w.iter().fold(0.0f64, |m, x| m.max(x.abs())),
+            }
+        })
+        .collect()
+}
+
+/// The reference wheel's force: filtered at the output rate, raw at the integration rate.
+struct Reference<'a> {
+    filtered: &'a [f64],
+    position: &'a [f64],
+    rate: f64,
+    raw: &'a [f64],
+    raw_position: &'a [f64],
+    raw_rate: f64,
 }
 
 /// Banded spectra of the reference wheel: filtered force at the output rate and unfiltered
 /// force at the integration rate, both over the evaluation window.
-#[allow(clippy::too_many_arguments)]
 fn spectra(
-    filtered: &[f64],
-    position: &[f64],
-    rate: f64,
-    raw: &[f64],
-    raw_position: &[f64],
-    raw_rate: f64,
+    w: &Reference<'_>,
     frame: &RunFrame,
     passing: Option<f64>,
 ) -> Result<(Spectrum, Spectrum), String> {
     let (a, b) = frame.window;
-    let f = post::esd(&post::window(filtered, position, a, b), rate)?;
-    let r = post::esd(&post::window(raw, raw_position, a, b), raw_rate)?;
+    let (rate, raw_rate) = (w.rate, w.raw_rate);
+    let f = post::esd(&post::window(w.filtered, w.position, a, b), rate)?;
+    let r = post::esd(&post::window(w.raw, w.raw_position, a, b), raw_rate)?;
     let top = passing.map_or(RAW_SPECTRUM_MAX_HZ, |p| (2.5 * p).max(RAW_SPECTRUM_MAX_HZ));
     Ok((
         post::banded(&f, 2.0 * f.resolution, rate / 2.0),

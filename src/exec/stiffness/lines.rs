@@ -2,21 +2,47 @@
 //! the worst-fitting and a typical seat, plus seats 10 and 12 (the dissertation's) when
 //! present. The simulated line is the calibrated FEM track's static solution with the wheel
 //! over the seat, sampled between the measured offsets; for the dissertation's procedure the
-//! initial condition's values (measured − Table 27-style error) are drawn too.
+//! initial condition's values (measured − Table 27-style error) are kept too.
 
-use super::report::{method_name, plot_err, CalibrationReport};
-use crate::exec::ExecError;
-use crate::report::plot::{line_plot, Axis, LinePlot, Series, SeriesStyle};
-use crate::report::{Cell, Figure, Section, Table};
 use dvti_fem::calibrate::PointResult;
-use dvti_fem::{PointLoad, StaticSolver};
+use dvti_fem::{Calibration, CalibrationSetup, PointLoad, StaticSolver};
 use std::collections::BTreeMap;
 
 /// Samples of the simulated line per seat spacing.
 const SAMPLES_PER_BAY: usize = 8;
 
+/// The curves of one drawn seat: (offset m, deflection mm), offsets ascending.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LineCurves {
+    /// Measured readings.
+    pub measured: Vec<(f64, f64)>,
+    /// The calibrated track's static line.
+    pub simulated: Vec<(f64, f64)>,
+    /// The dissertation procedure's initial condition (measured − its error table).
+    pub initial: Option<Vec<(f64, f64)>>,
+}
+
+/// One seat the report draws.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DeflectionLine {
+    /// The loaded seat.
+    pub seat: i64,
+    /// Why it is drawn (worst fit, typical fit, the dissertation's figures).
+    pub why: Vec<&'static str>,
+    /// Readings of the seat.
+    pub readings: usize,
+    /// RMS residual, m.
+    pub rms: f64,
+    /// Largest |residual|, m.
+    pub max: f64,
+    /// The curves (`None` when the calibration has no such seat).
+    pub curves: Option<LineCurves>,
+}
+
 /// Per loaded seat: its points, RMS and max |residual|.
-fn per_seat(points: &[PointResult]) -> BTreeMap<i64, (Vec<&PointResult>, f64, f64)> {
+type PerSeat<'a> = BTreeMap<i64, (Vec<&'a PointResult>, f64, f64)>;
+
+fn per_seat(points: &[PointResult]) -> PerSeat<'_> {
     let mut m: BTreeMap<i64, Vec<&PointResult>> = BTreeMap::new();
     for p in points {
         m.entry(p.loaded_seat).or_default().push(p);
@@ -32,9 +58,7 @@ fn per_seat(points: &[PointResult]) -> BTreeMap<i64, (Vec<&PointResult>, f64, f6
 }
 
 /// The seats to draw, with why: worst, typical (median RMS), 10 and 12.
-fn selection(
-    seats: &BTreeMap<i64, (Vec<&PointResult>, f64, f64)>,
-) -> Vec<(i64, Vec<&'static str>)> {
+fn selection(seats: &PerSeat<'_>) -> Vec<(i64, Vec<&'static str>)> {
     let mut chosen: BTreeMap<i64, Vec<&'static str>> = BTreeMap::new();
     let worst = seats
         .iter()
@@ -64,108 +88,83 @@ fn selection(
     chosen.into_iter().collect()
 }
 
-/// The deflection-lines section.
-pub fn deflection_lines_section(r: &CalibrationReport) -> Result<Section, ExecError> {
-    let c = r.calibration;
-    let span = r.track.span;
+/// The drawn seats of a calibration with their curves, or the solver's reason why the
+/// calibrated track cannot be solved.
+pub fn simulated(
+    c: &Calibration,
+    setup: &CalibrationSetup,
+) -> Result<Vec<DeflectionLine>, String> {
     let seats = per_seat(&c.points);
     let chosen = selection(&seats);
-    let track = c
-        .track(r.setup, 0.0)
-        .map_err(|e| ExecError::solver(span, "deflection lines", e))?;
-    let mut solver = StaticSolver::new(&track, &r.setup.mesh)
-        .map_err(|e| ExecError::solver(span, "deflection lines", e))?;
+    let track = c.track(setup, 0.0).map_err(|e| e.to_string())?;
+    let mut solver = StaticSolver::new(&track, &setup.mesh).map_err(|e| e.to_string())?;
     let initial = c.dissertation.as_ref().map(|d| &d.initial_errors);
-    let mut s = Section::new(format!("Deflection lines: {}", r.measured.name)).paragraph(format!(
-        "Measured (markers) against simulated deflection lines after calibration ({}){}; \
-         positive = downward, offsets in the measuring direction of the file.",
-        method_name(c),
-        if initial.is_some() {
-            " and after the initial condition (as Figure 30)"
-        } else {
-            ""
-        }
-    ));
-    let mut t = Table::new(format!("{}_lines", r.id), "Seats drawn")
-        .column("loaded seat", None)
-        .column("why", None)
-        .column("readings", None)
-        .column("RMS residual", Some("mm"))
-        .column("max |residual|", Some("mm"));
-    for (seat, why) in &chosen {
-        let Some((points, rms, max)) = seats.get(seat) else {
+    let mut out = Vec::new();
+    for (seat, why) in chosen {
+        let Some((points, rms, max)) = seats.get(&seat) else {
             continue;
         };
-        t = t.row(vec![
-            Cell::num(*seat as f64, 0),
-            Cell::text(why.join(", ")),
-            Cell::num(points.len() as f64, 0),
-            Cell::num(rms * 1e3, 4),
-            Cell::num(max * 1e3, 3),
-        ]);
-        let Some(cal) = c.seats.iter().find(|q| q.seat == *seat) else {
-            continue;
-        };
-        let direction = points
-            .iter()
-            .find(|p| p.measured_seat != p.loaded_seat)
-            .map_or(1.0, |p| {
-                if p.measured_seat > p.loaded_seat {
-                    1.0
-                } else {
-                    -1.0
-                }
-            });
-        let force = points.first().map_or(f64::NAN, |p| p.wheel_load);
-        let reach = points.iter().map(|p| p.offset).fold(c.spacing, f64::max);
-        let sol = solver
-            .solve(&[PointLoad { x: cal.x, force }])
-            .map_err(|e| ExecError::solver(span, "deflection lines", e))?;
-        let steps = (reach / c.spacing * SAMPLES_PER_BAY as f64).round() as usize;
-        let simulated: Vec<(f64, f64)> = (0..=steps)
-            .filter_map(|i| {
-                let off = i as f64 * c.spacing / SAMPLES_PER_BAY as f64;
-                solver
-                    .deflection_at(&sol.u, cal.x + direction * off)
-                    .map(|w| (off, w * 1e3))
-            })
-            .collect();
-        let mut measured: Vec<(f64, f64)> = points
-            .iter()
-            .map(|p| (p.offset, p.measured * 1e3))
-            .collect();
-        measured.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let mut plot = LinePlot::new(
-            format!("Seat {seat}: measured and simulated deflection line"),
-            Axis::new("distance from the loaded seat", "m"),
-            Axis::new("rail deflection", "mm"),
-        )
-        .with(Series::markers("measured", measured))
-        .with(Series::line(
-            format!("simulated, {}", super::report::status(c)),
-            simulated,
-        ));
-        if let Some(row) = initial.and_then(|t| t.rows.iter().find(|(s, _)| s == seat)) {
-            let mut first: Vec<(f64, f64)> = points
-                .iter()
-                .filter_map(|p| {
-                    let i = (p.offset / c.spacing).round() as usize;
-                    let e = row.1.get(i).copied().flatten()?;
-                    Some((p.offset, (p.measured - e) * 1e3))
+        let curves = match c.seats.iter().find(|q| q.seat == seat) {
+            None => None,
+            Some(cal) => {
+                let direction = points
+                    .iter()
+                    .find(|p| p.measured_seat != p.loaded_seat)
+                    .map_or(1.0, |p| {
+                        if p.measured_seat > p.loaded_seat {
+                            1.0
+                        } else {
+                            -1.0
+                        }
+                    });
+                let force = points.first().map_or(f64::NAN, |p| p.wheel_load);
+                let reach = points.iter().map(|p| p.offset).fold(c.spacing, f64::max);
+                let sol = solver
+                    .solve(&[PointLoad { x: cal.x, force }])
+                    .map_err(|e| e.to_string())?;
+                let steps = (reach / c.spacing * SAMPLES_PER_BAY as f64).round() as usize;
+                let simulated: Vec<(f64, f64)> = (0..=steps)
+                    .filter_map(|i| {
+                        let off = i as f64 * c.spacing / SAMPLES_PER_BAY as f64;
+                        solver
+                            .deflection_at(&sol.u, cal.x + direction * off)
+                            .map(|w| (off, w * 1e3))
+                    })
+                    .collect();
+                let mut measured: Vec<(f64, f64)> = points
+                    .iter()
+                    .map(|p| (p.offset, p.measured * 1e3))
+                    .collect();
+                measured.sort_by(|a, b| a.0.total_cmp(&b.0));
+                let initial = initial
+                    .and_then(|t| t.rows.iter().find(|(s, _)| *s == seat))
+                    .map(|row| {
+                        let mut first: Vec<(f64, f64)> = points
+                            .iter()
+                            .filter_map(|p| {
+                                let i = (p.offset / c.spacing).round() as usize;
+                                let e = row.1.get(i).copied().flatten()?;
+                                Some((p.offset, (p.measured - e) * 1e3))
+                            })
+                            .collect();
+                        first.sort_by(|a, b| a.0.total_cmp(&b.0));
+                        first
+                    });
+                Some(LineCurves {
+                    measured,
+                    simulated,
+                    initial,
                 })
-                .collect();
-            first.sort_by(|a, b| a.0.total_cmp(&b.0));
-            plot = plot.with(Series {
-                style: SeriesStyle::LineAndMarkers,
-                ..Series::line("simulated, initial condition", first)
-            });
-        }
-        let svg = line_plot(&plot).map_err(plot_err(span))?;
-        s = s.figure(Figure::new(
-            format!("{}_line_{seat}", r.id),
-            format!("Seat {seat} ({}).", why.join(", ")),
-            svg,
-        ));
+            }
+        };
+        out.push(DeflectionLine {
+            seat,
+            why,
+            readings: points.len(),
+            rms: *rms,
+            max: *max,
+            curves,
+        });
     }
-    Ok(s.table(t))
+    Ok(out)
 }

@@ -7,11 +7,12 @@
 //!
 //! Units in the tables: kN, Hz, mm; residuals are model − measured.
 
-use super::report::named;
+use super::static_loop::named;
+use crate::exec::closed_loop::DynamicSeries;
 use super::tables::{evidence_table, interval_decimals, structure_table};
-use crate::exec::stiffness::file_id;
+use crate::report::sections::file_id;
 use crate::exec::ExecError;
-use crate::report::format::{fixed, trimmed};
+use crate::format::{fixed, trimmed};
 use crate::report::plot::{line_plot, loglog_plot, Axis, LegendPosition, LinePlot, Series};
 use crate::report::{Cell, Figure, Section, Table};
 use crate::syntax::Span;
@@ -28,20 +29,6 @@ const MIN_WINDOW: usize = 200;
 const MARKED_HARMONICS: usize = 8;
 /// The periodogram is drawn down to this fraction of its peak (log axes need > 0).
 const SPECTRUM_FLOOR: f64 = 1e-10;
-
-/// The series behind a dynamic report (N, at `sample_rate`): the measured wheel load, the
-/// base model's prediction (no candidate effect) and the final model's prediction.
-#[derive(Debug, Clone, PartialEq)]
-pub struct DynamicSeries {
-    /// Sample rate (Hz).
-    pub sample_rate: f64,
-    /// Measured wheel load (N).
-    pub measured: Vec<f64>,
-    /// Base model (N).
-    pub base: Vec<f64>,
-    /// Final model, with the effects the loop added (N).
-    pub fitted: Vec<f64>,
-}
 
 fn kn(v: f64) -> f64 {
     v * 1e-3
@@ -123,7 +110,7 @@ pub fn dynamic_loop_sections(
 ) -> Result<Vec<Section>, ExecError> {
     check(report, series, span)?;
     let name = id;
-    let id = format!("{}_dynloop", file_id(id));
+    let id = format!("{}_dynloop", file_id(id, 't'));
     let r = report;
     let n = series.measured.len();
     let duration = n as f64 / series.sample_rate;

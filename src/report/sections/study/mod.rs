@@ -11,23 +11,13 @@
 mod figures;
 mod tables;
 
-use super::dynamics::{modes_for, SimulationResult};
-use super::runner::StageOutput;
-use super::ExecError;
+use super::Part;
+use crate::exec::dynamics::SimulationResult;
+use crate::exec::{Done, ExecError, RunStages};
 use crate::ir::{self, Report};
-use crate::plan::Plan;
 use crate::report::Section;
 use serde::Serialize;
 use std::sync::Arc;
-
-/// Sections and data summarising a study.
-#[derive(Debug, Default)]
-pub struct StudySummary {
-    /// Report sections.
-    pub sections: Vec<Section>,
-    /// JSON data sets.
-    pub data: Vec<(String, serde_json::Value)>,
-}
 
 /// One simulated run of the study.
 #[derive(Debug, Clone)]
@@ -97,29 +87,30 @@ fn record(r: &Run) -> Option<RunRecord> {
 }
 
 /// The study's runs with their simulation results, in declaration order.
-fn runs(study: &ir::Study, plan: &Plan, outputs: &[StageOutput]) -> Result<Vec<Run>, ExecError> {
+fn runs(
+    study: &ir::Study,
+    stages: &[(&ir::StudyRun, RunStages)],
+    done: &Done,
+) -> Result<Vec<Run>, ExecError> {
     let mut out = Vec::new();
-    for (code, sid) in &plan.runs {
-        let Some(run) = study.runs.iter().find(|r| &r.code == code) else {
+    for (run, s) in stages {
+        // Only simulated runs are the study's (a run of another model has none).
+        let Some(h) = s.simulate else {
             continue;
         };
-        let result = match outputs.get(*sid) {
-            Some(StageOutput::Dyn(d)) => d.simulation.clone(),
-            _ => None,
-        };
-        let Some(result) = result else {
+        let Some(result) = done.arc(h) else {
             return Err(ExecError::at(
                 study.span,
                 "internal",
                 format!(
-                    "study `{}`: run `{code}` produced no simulation",
-                    study.name
+                    "study `{}`: run `{}` produced no simulation",
+                    study.name, run.code
                 ),
                 "every study run is a simulation stage; this is a bug in the runner",
             ));
         };
         out.push(Run {
-            code: code.clone(),
+            code: run.code.clone(),
             x: run.x,
             y: run.y,
             z: run.z,
@@ -133,15 +124,15 @@ fn runs(study: &ir::Study, plan: &Plan, outputs: &[StageOutput]) -> Result<Vec<R
 /// Builds the study's tables and figures from its runs' outputs.
 pub fn sections(
     study: &ir::Study,
-    plan: &Plan,
-    outputs: &[StageOutput],
-) -> Result<StudySummary, ExecError> {
-    let runs = runs(study, plan, outputs)?;
-    let mut summary = StudySummary::default();
+    stages: &[(&ir::StudyRun, RunStages)],
+    done: &Done,
+) -> Result<Part, ExecError> {
+    let runs = runs(study, stages, done)?;
+    let mut summary = Part::default();
     if runs.is_empty() {
         return Ok(summary);
     }
-    let id = super::dynamics::file_id(&study.name);
+    let id = super::file_id(&study.name, 'd');
     let wants = |r: Report| study.reports.is_empty() || study.reports.contains(&r);
     let esd = wants(Report::Esd) || study.base.reports.contains(&Report::Esd);
     let mut tables_section = tables::runs_section(study, &id, &runs);
@@ -169,7 +160,13 @@ pub fn sections(
             .base
             .vehicle
             .as_ref()
-            .and_then(|v| modes_for(plan, outputs, v))
+            .and_then(|v| {
+                stages
+                    .iter()
+                    .filter(|(run, _)| run.scenario.vehicle.as_ref() == Some(v))
+                    .find_map(|(_, s)| s.vehicle)
+            })
+            .and_then(|h| done.get(h))
             .map(|m| m.markers())
             .unwrap_or_default();
         let overlays = figures::esd_overlays(study, &id, &runs, &markers)?;

@@ -4,8 +4,9 @@
 //! flexible track, the rail deflection at interview seats. `reports` selects the parts
 //! (empty: all).
 
-use super::simulate::SimulationResult;
-use super::{file_id, wants};
+use super::wants;
+use crate::exec::dynamics::post;
+use crate::exec::dynamics::SimulationResult;
 use crate::exec::ExecError;
 use crate::ir::{self, Report};
 use crate::report::plot::{
@@ -34,13 +35,13 @@ fn plot_err(sc: &ir::Scenario) -> impl Fn(crate::report::plot::PlotError) -> Exe
 }
 
 /// The settings paragraph.
-fn settings(sc: &ir::Scenario, r: &SimulationResult) -> String {
+fn settings(sc: &ir::Scenario, r: &SimulationResult, shared_by: usize) -> String {
     let f = &r.frame;
     let track = match &r.track {
         Some(t) => format!(
             "modal track of `{}`: {} modes of {} seats, the track's region at x = {:.1} … \
              {:.1} m, condensed once and shared by {} run(s)",
-            t.name, t.modes, t.seats, t.region.0, t.region.1, t.shared_by
+            t.name, t.modes, t.seats, t.region.0, t.region.1, shared_by
         ),
         None => "rigid track".to_string(),
     };
@@ -218,7 +219,7 @@ fn esd_figure(
     r: &SimulationResult,
     markers: &[(f64, String)],
 ) -> Result<Option<Figure>, ExecError> {
-    let floor = |s: &super::post::Spectrum| {
+    let floor = |s: &post::Spectrum| {
         let peak = s.density.iter().fold(0.0f64, |m, d| m.max(*d));
         s.points(0.0, f64::INFINITY)
             .into_iter()
@@ -265,7 +266,7 @@ fn esd_figure(
              leading wheel over the evaluation window, averaged in bands of 1/{} decade; \
              vehicle modes (Table 33 motions, this vehicle) and the sleeper-passing frequency \
              marked.",
-            super::post::BANDS_PER_DECADE
+            post::BANDS_PER_DECADE
         ),
         loglog_plot(&p).map_err(plot_err(sc))?,
     )))
@@ -305,7 +306,7 @@ fn distribution_parts(
         format!(
             "Share of the {} samples of the evaluation window per {} kN bin.",
             d.samples,
-            super::post::HISTOGRAM_BIN_KN
+            post::HISTOGRAM_BIN_KN
         ),
         histogram(&h).map_err(plot_err(sc))?,
     );
@@ -400,20 +401,22 @@ fn deflection_parts(
     Ok((t, fig))
 }
 
-/// Every section of a simulation, as its scenario's `reports` select.
+/// Every section of a simulation, as its scenario's `reports` select. `markers`: the
+/// vehicle's mode frequencies for the ESD; `shared_by`: the runs on its modal track.
 pub fn sections(
     sc: &ir::Scenario,
     r: &SimulationResult,
     markers: &[(f64, String)],
+    shared_by: usize,
 ) -> Result<Vec<Section>, ExecError> {
-    let id = file_id(&sc.name);
+    let id = super::file_id(&sc.name, 'd');
     let reports = &sc.reports;
     let mut s = Section::new(format!(
         "Simulation `{}` ({})",
         sc.name,
         model_name(r.model)
     ))
-    .paragraph(settings(sc, r));
+    .paragraph(settings(sc, r, shared_by));
     for p in findings(r) {
         s = s.paragraph(p);
     }

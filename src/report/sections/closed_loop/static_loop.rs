@@ -9,9 +9,9 @@
 //! ids start with a file-safe form of `id` followed by `_loop_`.
 
 use super::tables::*;
-use crate::exec::stiffness::file_id;
+use crate::report::sections::file_id;
 use crate::exec::ExecError;
-use crate::report::format::{fixed, trimmed};
+use crate::format::{fixed, trimmed};
 use crate::report::plot::{heat_map, line_plot, Axis, HeatMap, LinePlot, Series, SeriesStyle};
 use crate::report::{Cell, Figure, Section, Table};
 use crate::syntax::Span;
@@ -26,7 +26,7 @@ pub fn static_loop_sections(
     span: Span,
 ) -> Result<Vec<Section>, ExecError> {
     let name = id;
-    let id = format!("{}_loop", file_id(id));
+    let id = format!("{}_loop", file_id(id, 't'));
     let mut out = vec![summary_section(&id, report)];
     for round in &report.rounds {
         let r = round.round;
@@ -485,7 +485,7 @@ fn worst_seat_figure(id: &str, w: &WorstSeat, span: Span) -> Result<Figure, Exec
         }
     }
     Ok(Figure::new(
-        format!("{id}_seat{}_lines", file_id(&w.seat.to_string())),
+        format!("{id}_seat{}_lines", file_id(&w.seat.to_string(), 't')),
         format!(
             "Seat {}: measured deflection lines against the base model (RMS {} mm) and the \
              final model (RMS {} mm).",

@@ -2,8 +2,8 @@
 //! least squares) and error tables in the layout of Tables 27 and 31, with the dissertation's
 //! printed values beside ours for its own data set (section 4, inside rail, 85 kN).
 
-use super::reference::{self, CALIBRATION_FILE, LEFT_RAIL_FILE};
-use super::report::CalibrationReport;
+use super::calibration::CalibrationReport;
+use crate::exec::stiffness::reference::{self, CALIBRATION_FILE, LEFT_RAIL_FILE};
 use crate::report::{Cell, Table};
 use dvti_fem::calibrate::dissertation::SeatOffsetTable;
 
@@ -28,7 +28,7 @@ pub fn history_tables(r: &CalibrationReport) -> Vec<Table> {
                 Cell::num(mm(h.rms), 4),
                 Cell::num(mm(h.max_abs), 3),
                 Cell::num(h.cost, 6),
-                Cell::text(crate::report::format::significant(h.lambda, 3)),
+                Cell::text(crate::format::significant(h.lambda, 3)),
             ]);
         }
         return vec![t];
@@ -101,7 +101,7 @@ fn seat_offset_table(
     let mut t = Table::new(id, caption).column("loaded seat", None);
     for i in 0..width {
         t = t.column(
-            format!("{} m", crate::report::format::fixed(i as f64 * spacing, 1)),
+            format!("{} m", crate::format::fixed(i as f64 * spacing, 1)),
             Some("mm"),
         );
     }
@@ -138,7 +138,7 @@ fn comparison<const N: usize>(
         .column("values", None);
     for i in 0..N {
         t = t.column(
-            format!("{} m", crate::report::format::fixed(i as f64 * spacing, 1)),
+            format!("{} m", crate::format::fixed(i as f64 * spacing, 1)),
             Some("mm"),
         );
     }
@@ -204,7 +204,7 @@ pub fn error_tables(r: &CalibrationReport) -> Vec<Table> {
         format!("{id}_final_errors"),
         format!(
             "Errors after iteration {iterations} ({}), measured − simulated (layout of Table 31)",
-            super::report::status(c)
+            super::calibration::status(c)
         ),
         &final_rows,
         a,
@@ -215,7 +215,7 @@ pub fn error_tables(r: &CalibrationReport) -> Vec<Table> {
             format!("{id}_table31"),
             format!(
                 "Final errors at seats 10–20 ({}) beside Table 31 (dissertation, after 6 iterations)",
-                super::report::method_name(c)
+                super::calibration::method_name(c)
             ),
             &final_rows,
             &reference::TABLE31,

@@ -2,7 +2,7 @@
 //! it did in the engineer's terms (seed, file, chord, floor, scaling).
 
 use super::SourceStep;
-use crate::report::format::{fixed, significant};
+use crate::format::{fixed, significant};
 use crate::report::{Cell, Table};
 
 /// Metres → millimetres.

@@ -7,7 +7,7 @@
 //! without anti-alias filter would record it). `#` lines before the header state the scenario,
 //! sample rate, integration step and filter. Loads to 0.1 N, times to 1 µs.
 
-use super::simulate::SimulationResult;
+use crate::exec::dynamics::SimulationResult;
 
 /// The export's file name and text.
 pub fn wheel_load_csv(scenario: &str, r: &SimulationResult) -> (String, String) {
@@ -54,5 +54,5 @@ pub fn wheel_load_csv(scenario: &str, r: &SimulationResult) -> (String, String) 
         out.push_str(&row.join(","));
         out.push('\n');
     }
-    (format!("{}_wheel_load.csv", super::file_id(scenario)), out)
+    (format!("{}_wheel_load.csv", super::file_id(scenario, 'd')), out)
 }

@@ -1,8 +1,8 @@
 //! Table 17 statistics of a Benkelman file (n, max, min, mean, sd, CV of the maximum
 //! deflection), with the section-4 mat / no-mat split when the data show the stiffness change.
 
-use super::benkelman::Measured;
-use super::reference::{self, Population, Table17Row};
+use crate::exec::stiffness::benkelman::Measured;
+use crate::exec::stiffness::reference::{self, Population, Table17Row};
 use crate::exec::ExecError;
 use crate::report::{Cell, Section, Table};
 use dvti_fem::benkelman::{section4, table17_stats, DeflectionData, SeatFilter, Table17Stats};
@@ -110,7 +110,7 @@ pub fn table17_section(id: &str, m: &Measured) -> Result<Section, ExecError> {
         let Ok(all) = table17_stats(&data, &SeatFilter::all()) else {
             section = section.paragraph(format!(
                 "At {} kN the file has fewer than 2 maximum (offset 0) readings: no statistics.",
-                crate::report::format::trimmed(q / 1e3, 3)
+                crate::format::trimmed(q / 1e3, 3)
             ));
             continue;
         };

@@ -1,7 +1,7 @@
 //! Tables shared by the static and dynamic loop reports: evidence rows, structure tests,
 //! parameters with their 95 % intervals, and the number formats they use.
 
-use crate::report::format::{fixed, trimmed};
+use crate::format::{fixed, trimmed};
 use crate::report::{Cell, Table};
 use dvti_loop::report::{EvidenceRow, ParamEstimate, RowStatus};
 use dvti_loop::structure::StructureReport;

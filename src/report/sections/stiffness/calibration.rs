@@ -1,9 +1,9 @@
-//! Report sections of the stiffness stage: the calibration summary, flagged seats, the
+//! Report sections of the stiffness stages: the calibration summary, flagged seats, the
 //! calibrated seats (table → `tables/<id>_seats.csv`, figure along the section), the residual
 //! map, and the sections of uniform tracks and stand-ins. Iteration and error tables are in
 //! [`super::tables`], deflection lines in [`super::lines`].
 
-use super::benkelman::Measured;
+use crate::exec::stiffness::benkelman::Measured;
 use crate::exec::ExecError;
 use crate::ir;
 use crate::report::plot::{heat_map, line_plot, Axis, HeatMap, LinePlot, Series, SeriesStyle};
@@ -11,8 +11,6 @@ use crate::report::{Cell, Figure, Section, Table};
 use crate::syntax::Span;
 use dvti_fem::calibrate::Bound;
 use dvti_fem::{CalibratedLayer, Calibration, CalibrationSetup};
-
-pub use super::lines::deflection_lines_section;
 
 /// What a calibration report is made from.
 pub struct CalibrationReport<'a> {
@@ -28,24 +26,6 @@ pub struct CalibrationReport<'a> {
     pub calibration: &'a Calibration,
     /// A note on defaults used, if any.
     pub note: Option<&'a str>,
-}
-
-/// A name made file-name safe for table and figure ids.
-pub fn file_id(name: &str) -> String {
-    let s: String = name
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect();
-    match s.chars().next() {
-        Some(c) if c.is_ascii_alphanumeric() => s,
-        _ => format!("t{s}"),
-    }
 }
 
 /// A plot error as a stage error at the track.
@@ -104,7 +84,7 @@ pub fn calibration_section(r: &CalibrationReport) -> Result<Section, ExecError> 
         c.points.len(),
         c.n_boundary,
         r.track.rail.name,
-        crate::report::format::trimmed(kn_mm(c.pad_stiffness), 3),
+        crate::format::trimmed(kn_mm(c.pad_stiffness), 3),
         layer_name(c.layer)
     ));
     if let Some(note) = r.note {
@@ -337,7 +317,7 @@ pub fn uniform_section(id: &str, track: &ir::Track, t: &dvti_fem::Track) -> Sect
             t.n_seats(),
             t.n_seats().saturating_sub(2 * track.boundary_seats),
             track.boundary_seats,
-            crate::report::format::trimmed(kn_mm(seat), 3)
+            crate::format::trimmed(kn_mm(seat), 3)
         ))
         .table(
             Table::new(format!("{id}_track"), "Declared seat")
@@ -359,7 +339,7 @@ pub fn uniform_section(id: &str, track: &ir::Track, t: &dvti_fem::Track) -> Sect
 pub fn stand_in_section(
     id: &str,
     track: &ir::Track,
-    s: &super::StandIn,
+    s: &crate::exec::stiffness::StandIn,
     span: Span,
 ) -> Result<Section, ExecError> {
     let d = &s.declared;
@@ -447,12 +427,12 @@ pub fn stand_in_section(
              (ChaCha8, seed {}), median {} kN/mm, log-sd σ = {}; boundary seats at the median. \
              {} FEM evaluations.",
             d.seats,
-            crate::report::format::trimmed(d.wheel_load / 1e3, 3),
-            crate::report::format::trimmed(mm(d.mean), 4),
-            crate::report::format::trimmed(mm(d.sd), 4),
+            crate::format::trimmed(d.wheel_load / 1e3, 3),
+            crate::format::trimmed(mm(d.mean), 4),
+            crate::format::trimmed(mm(d.sd), 4),
             d.seed,
-            crate::report::format::fixed(kn_mm(s.median_ballast), 2),
-            crate::report::format::fixed(s.log_sd, 4),
+            crate::format::fixed(kn_mm(s.median_ballast), 2),
+            crate::format::fixed(s.log_sd, 4),
             s.evaluations
         ))
         .table(stats)
