@@ -16,18 +16,13 @@ use crate::ir::Band;
 use crate::report::format::{fixed, significant};
 use crate::report::plot::{line_plot, loglog_plot, Axis, LegendPosition, LinePlot, Series};
 use crate::report::{Cell, Figure, Section, Table};
-use dvti_signal::{
-    moving_sd_over_length, summary, welch, Detrend, Direction, ErriPsd, Level, Profile,
-    SignalError, SpectralDensity, WelchParams, WelchStats, Window,
-};
+use dvti_signal::{Direction, Level, Profile};
 use serde::Serialize;
 
 mod provenance;
 
 /// Metres → millimetres.
 const MM: f64 = 1e3;
-/// m²/(1/m) → mm²/(1/m).
-const MM2: f64 = 1e6;
 /// Most points drawn for the profile figure (min/max pairs per bucket beyond this).
 const PROFILE_POINTS: usize = 4000;
 
