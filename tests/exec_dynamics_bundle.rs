@@ -4,7 +4,7 @@
 
 mod exec_dynamics_support;
 
-use dvti::exec::bundle::build_bundle;
+use dvti::report::bundle::build_bundle;
 use dvti::report::write_bundle;
 use exec_dynamics_support as sup;
 use std::collections::BTreeMap;

@@ -51,7 +51,6 @@ fn perfect_uniform_track_gives_the_static_wheel_load() {
     assert!(!s.above_critical_speed);
     // Sections: track modes (appendix 30 table) and the simulation with its figure.
     let ids: Vec<&str> = r
-        .outcome
         .sections
         .iter()
         .flat_map(|s| s.tables.iter().map(|t| t.id.as_str()))
@@ -59,7 +58,6 @@ fn perfect_uniform_track_gives_the_static_wheel_load() {
     assert!(ids.contains(&"uniform_track_modes"), "{ids:?}");
     assert!(ids.contains(&"perfect_wheel_statistics"), "{ids:?}");
     let modes_table = r
-        .outcome
         .sections
         .iter()
         .flat_map(|s| &s.tables)

@@ -98,7 +98,6 @@ fn table33_rows_match_the_closed_forms_of_the_declared_vehicle() {
     }
     // The section states the unreachable bogie bounce with the stiffness it would need.
     let text: String = r
-        .outcome
         .sections
         .iter()
         .flat_map(|s| s.paragraphs.iter().cloned())

@@ -7,7 +7,6 @@
 mod exec_dynamics_support;
 
 use dvti::exec::stiffness::{fem_rail, seat_template};
-use dvti::plan::StageKind;
 use dvti::solve::fem::{Mesh, PointLoad, StaticSolver, Track};
 use exec_dynamics_support as sup;
 
@@ -36,17 +35,10 @@ fn quasi_static_deflection_matches_the_fem_statics() {
     assert_eq!(s.filter, None);
     assert_eq!(s.deflections.len(), 3);
     // The long track the modal track was condensed from: uniform seats at its seat positions.
-    let plan = dvti::plan::plan_scenario(sc);
-    let built = plan
-        .stages
-        .iter()
-        .zip(&r.outputs)
-        .find_map(|(st, o)| match (&st.kind, o) {
-            (StageKind::TrackModes { .. }, dvti::exec::runner::StageOutput::Dyn(d)) => {
-                d.tracks.first().cloned()
-            }
-            _ => None,
-        })
+    let built = r
+        .done
+        .get(r.stages.track_modes.expect("a modal track stage"))
+        .and_then(|d| d.tracks.first().cloned())
         .expect("modal track");
     let ir_track = sc.track.as_ref().unwrap();
     let fem = Track {
@@ -112,7 +104,6 @@ fn quasi_static_deflection_matches_the_fem_statics() {
     }
     // Its report has the deflection table and figure (Figure 45 analogue).
     let figs: Vec<&str> = r
-        .outcome
         .sections
         .iter()
         .flat_map(|s| s.figures.iter().map(|f| f.id.as_str()))

@@ -72,7 +72,6 @@ fn erri_stand_in_gives_finite_statistics_and_a_peak_at_a_vehicle_mode() {
     );
     // The report carries the ESD figure and the distribution.
     let figs: Vec<&str> = r
-        .outcome
         .sections
         .iter()
         .flat_map(|s| s.figures.iter().map(|f| f.id.as_str()))

@@ -2,7 +2,7 @@
 //! only read when the stage executes), rendered as `dvti run` prints them (no colours).
 
 use dvti::cli::render_exec_error;
-use dvti::exec::bundle::build_bundle;
+use dvti::report::bundle::build_bundle;
 use dvti::resolve::check_files;
 
 fn render(name: &str) -> String {

@@ -2,9 +2,9 @@
 //! statistics against the spectrum's closed-form band integral, determinism, scaling, the
 //! combinators (sum on different grids, cut, ramp) and the report's statistics table.
 
-use dvti::exec::geometry::{
-    evaluate, evaluate_traced, report, spectrum, statistics, ReportOptions, SourceStep,
-};
+use dvti::exec::geometry::analysis::analyse;
+use dvti::exec::geometry::{evaluate, evaluate_traced, spectrum, statistics, SourceStep};
+use dvti::report::sections::geometry::{report, ReportOptions};
 use dvti::exec::{ExecError, StageCtx};
 use dvti::ir::{Band, Geometry, GeometryKind, Spectrum};
 use dvti::solve::signal::{ErriPsd, SpectralDensity, WavelengthBand};
@@ -309,7 +309,8 @@ fn statistics_table_snapshot() {
         steps,
         ..ReportOptions::default()
     };
-    let rep = report("section4_geometry_2012", &p, &opts);
+    let analysis = analyse(&p, &opts.band, opts.direction, opts.window_m);
+    let rep = report("section4_geometry_2012", &p, &analysis, &opts);
     let sec = &rep.sections[0];
     let table = sec
         .tables

@@ -4,7 +4,8 @@
 //! with the band-limited truth; bad wagon files; the MBS excitation round trip.
 
 use dvti::data::DataErrorKind;
-use dvti::exec::geometry::{evaluate, evaluate_traced, excitation_export, SourceStep};
+use dvti::exec::geometry::{evaluate, evaluate_traced, SourceStep};
+use dvti::report::sections::geometry::excitation_export;
 use dvti::exec::{ExecError, StageCtx};
 use dvti::ir::{Band, Chord, DataFile, Geometry, GeometryKind};
 use dvti::solve::signal::{

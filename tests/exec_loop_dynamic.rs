@@ -3,7 +3,7 @@
 //! `loop_wheel_flat.dvti` runs the loop against the same vehicle and track without the flat
 //! (integrated at 0.1 ms) and must find, place and size it, and add nothing else.
 
-use dvti::exec::bundle::build_bundle;
+use dvti::report::bundle::build_bundle;
 use dvti::resolve::check_files;
 use std::path::Path;
 

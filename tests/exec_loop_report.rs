@@ -11,8 +11,9 @@
 //! - dynamic: a 0.3 mm flat (truth) comes back within 10 % (different integration of the
 //!   truth and the fitting model, 1 kN noise), and the final RMS lies within 1.5× the noise.
 
-use dvti::exec::closed_loop::dynamic_report::{dynamic_loop_sections, DynamicSeries};
-use dvti::exec::closed_loop::report::static_loop_sections;
+use dvti::exec::closed_loop::DynamicSeries;
+use dvti::report::sections::closed_loop::dynamic_loop_sections;
+use dvti::report::sections::closed_loop::static_loop_sections;
 use dvti::report::{render, write_bundle, Bundle, Manifest, Section, Table};
 use dvti::syntax::Span;
 use dvti_fem::benkelman::{DeflectionData, DeflectionPoint};

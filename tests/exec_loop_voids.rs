@@ -3,7 +3,7 @@
 //! (tests/fixtures/loop/voids_two_loads.csv, from dvti-loop's truth generator). The loop must
 //! name the effect and its seats (±1 seat), the same as dvti-loop's own test finds.
 
-use dvti::exec::bundle::build_bundle;
+use dvti::report::bundle::build_bundle;
 use dvti::resolve::check_files;
 
 #[test]

@@ -10,7 +10,8 @@
 
 mod exec_static_support;
 
-use dvti::exec::stiffness::{calibrated_track, run};
+use dvti::exec::stiffness::calibrated_track;
+use exec_static_support::run;
 use dvti::exec::StageCtx;
 use dvti::ir::Report;
 use exec_static_support as sup;

@@ -7,6 +7,7 @@
 mod exec_static_support;
 
 use dvti::exec::closed_form::run;
+use dvti::report::sections::closed_form::sections;
 use dvti::exec::StageCtx;
 use dvti::ir::{
     Analysis, AnalysisKind, Db1993, Db1993Case, LimitCurve, MinLength, TrackQuality, TrainKind,
@@ -22,16 +23,14 @@ fn kmh(v: f64) -> f64 {
 
 fn analysis(name: &str, kind: AnalysisKind) -> Vec<Section> {
     let mut ctx = StageCtx::default();
-    let s = run(
-        &Analysis {
-            name: name.into(),
-            kind,
-            span: Span::default(),
-            field_spans: Default::default(),
-        },
-        &mut ctx,
-    )
-    .unwrap();
+    let a = Analysis {
+        name: name.into(),
+        kind,
+        span: Span::default(),
+        field_spans: Default::default(),
+    };
+    let out = run(&a, &mut ctx).unwrap();
+    let s = sections(&a, &out).unwrap();
     assert_eq!(ctx.settings.len(), 1, "settings recorded");
     s
 }

@@ -5,7 +5,8 @@
 mod exec_static_support;
 
 use dvti::data::DataErrorKind;
-use dvti::exec::stiffness::{calibrated_track, run};
+use dvti::exec::stiffness::calibrated_track;
+use exec_static_support::run;
 use dvti::exec::{ExecError, StageCtx};
 use dvti::ir::Spacing;
 use exec_static_support as sup;

@@ -8,7 +8,7 @@
 
 mod exec_static_support;
 
-use dvti::exec::stiffness::run;
+use exec_static_support::run;
 use dvti::exec::StageCtx;
 use dvti::ir::Report;
 use dvti::report::{Cell, Table};

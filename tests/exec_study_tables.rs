@@ -5,9 +5,9 @@
 
 mod exec_dynamics_support;
 
-use dvti::exec::runner::run_plan;
-use dvti::exec::study;
-use dvti::plan::{plan_study, StageKind};
+use dvti::exec::graph::plan_study;
+use dvti::exec::Unit;
+use dvti::report::sections::study;
 use dvti::report::Table;
 use exec_dynamics_support as sup;
 
@@ -68,15 +68,17 @@ fn tiny_study_gives_the_dissertation_table_layouts() {
     let plan = plan_study(st);
     // Stages shared by hash: one geometry, two tracks (uniform, stand-in), two modal tracks,
     // one vehicle, eight simulations.
-    let count = |tag: &str| plan.stages.iter().filter(|s| s.kind.tag() == tag).count();
+    let count = |tag: &str| plan.graph.stages().filter(|s| s.tag == tag).count();
     assert_eq!(count("geometry"), 1);
     assert_eq!(count("fem-track"), 2);
     assert_eq!(count("track-modes"), 2);
     assert_eq!(count("vehicle-modes"), 1);
     assert_eq!(count("simulate"), 8);
-    let scenarios: Vec<&dvti::ir::Scenario> = st.runs.iter().map(|r| &r.scenario).collect();
-    let r = run_plan(&plan, &scenarios).expect("study runs");
-    let summary = study::sections(st, &plan, &r.outputs).expect("summary");
+    let Unit::Study { runs, .. } = &plan.units[0] else {
+        panic!("a study's graph has a study unit")
+    };
+    let done = dvti::exec::run(&plan.graph, &plan.name).expect("study runs");
+    let summary = study::sections(st, runs, &done).expect("summary");
     let tables: Vec<&Table> = summary.sections.iter().flat_map(|s| &s.tables).collect();
     let ids: Vec<&str> = tables.iter().map(|t| t.id.as_str()).collect();
     assert_eq!(
@@ -90,13 +92,15 @@ fn tiny_study_gives_the_dissertation_table_layouts() {
         ]
     );
     // Every modal track was condensed once and shared by the runs of its stiffness level.
-    for (i, s) in plan.stages.iter().enumerate() {
-        if let (StageKind::TrackModes { .. }, dvti::exec::runner::StageOutput::Dyn(d)) =
-            (&s.kind, &r.outputs[i])
-        {
-            assert_eq!(d.tracks.len(), 1);
-            assert_eq!(d.tracks[0].users.len(), 4, "{:?}", d.tracks[0].users);
-        }
+    let mut modal: Vec<usize> = runs.iter().filter_map(|(_, r)| r.track_modes).map(|h| h.id()).collect();
+    modal.sort_unstable();
+    for id in modal.iter().copied().collect::<std::collections::BTreeSet<_>>() {
+        let users = modal.iter().filter(|&&i| i == id).count();
+        assert_eq!(users, 4, "modal track stage {id} is shared by {users} runs");
+    }
+    for (_, r) in runs {
+        let d = done.get(r.track_modes.expect("a modal track")).expect("ran");
+        assert_eq!(d.tracks.len(), 1);
     }
     // Perfect geometry on uniform track (run 100/200): DLF at the static level of the
     // masses (102.5 kN against the declared 105 kN: −2.4 %), within 0.1 % of it.

@@ -3,8 +3,8 @@
 //! Two runs of the same inputs must give byte-identical bundles except `timing.json`, and a
 //! failing run must leave no bundle (and not replace an existing one).
 
-use dvti::exec::bundle::build_bundle;
-use dvti::plan::plan_scenario;
+use dvti::report::bundle::build_bundle;
+use dvti::exec::graph::plan_scenario;
 use dvti::report::write_bundle;
 use dvti::resolve::check_files;
 use std::collections::BTreeMap;
@@ -170,10 +170,13 @@ fn plans_share_identical_stages() {
     let module = &checked.modules[0];
     for sc in &module.scenarios {
         let plan = plan_scenario(sc);
-        let mut hashes: Vec<&str> = plan.stages.iter().map(|s| s.hash.as_str()).collect();
+        let mut hashes: Vec<&str> = plan.graph.stages().map(|s| s.hash.as_str()).collect();
         hashes.sort_unstable();
         hashes.dedup();
-        assert_eq!(hashes.len(), plan.stages.len(), "no duplicate stages");
-        assert!(plan.explain().contains("reads ../../shared/data/"));
+        assert_eq!(hashes.len(), plan.graph.len(), "no duplicate stages");
+        assert!(plan
+            .graph
+            .explain(&plan.name)
+            .contains("reads ../../shared/data/"));
     }
 }

@@ -9,7 +9,7 @@
 //! the same shape, so only the order of magnitude is comparable and no tolerance on it is
 //! asserted here.
 
-use dvti::exec::bundle::build_bundle;
+use dvti::report::bundle::build_bundle;
 use dvti::report::render::table_csv;
 use dvti::resolve::check_files;
 

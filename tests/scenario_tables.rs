@@ -5,7 +5,7 @@
 //! `exec_static_closed_form.rs`; here the point is that the shipped scenario files produce
 //! those tables, and that a change to a scenario or formula shows up as a reviewed diff.
 
-use dvti::exec::bundle::build_bundle;
+use dvti::report::bundle::build_bundle;
 use dvti::report::render::table_csv;
 use dvti::resolve::check_files;
 

@@ -4,10 +4,10 @@
 #![allow(dead_code)]
 
 use dvti::exec::dynamics::SimulationResult;
-use dvti::exec::runner::{run_plan, PlanResult, StageOutput};
+use dvti::exec::graph::plan_scenario;
+use dvti::exec::{Done, RunStages, Unit};
 use dvti::exec::ExecError;
 use dvti::ir;
-use dvti::plan::{plan_scenario, StageKind};
 use std::sync::Arc;
 
 /// Imports and a uniform ballasted track of `seats` seats plus 5 boundary seats at each end
@@ -49,38 +49,57 @@ pub fn module(text: &str) -> ir::Module {
     checked.modules.into_iter().next().expect("one module")
 }
 
-/// Plans and runs scenario `name` of `m`.
-pub fn run(m: &ir::Module, name: &str) -> Result<PlanResult, ExecError> {
-    let sc = m.scenario(name).expect("scenario");
-    let plan = plan_scenario(sc);
-    run_plan(&plan, &[sc])
+/// A scenario's graph that has run: every stage's output and the scenario's stages.
+pub struct Ran {
+    /// The outputs.
+    pub done: Done,
+    /// The scenario's stages.
+    pub stages: RunStages,
+    /// The scenario's report sections.
+    pub sections: Vec<dvti::report::Section>,
 }
 
-/// The simulation result of a plan result (its last simulation stage).
-pub fn simulation(r: &PlanResult) -> Arc<SimulationResult> {
-    r.outputs
-        .iter()
-        .rev()
-        .find_map(|o| match o {
-            StageOutput::Dyn(d) => d.simulation.clone(),
-            _ => None,
-        })
+/// Plans and runs scenario `name` of `m`.
+pub fn run(m: &ir::Module, name: &str) -> Result<Ran, ExecError> {
+    let sc = m.scenario(name).expect("scenario");
+    let g = plan_scenario(sc);
+    let stages = match &g.units[0] {
+        Unit::Scenario { stages, .. } => stages.clone(),
+        _ => panic!("a scenario's graph has a scenario unit"),
+    };
+    let done = dvti::exec::run(&g.graph, &g.name)?;
+    let view = dvti::report::sections::ScenarioView {
+        sc,
+        stages: &stages,
+        done: &done,
+    };
+    let sections = dvti::report::sections::scenario(&view)?
+        .into_iter()
+        .flat_map(|(_, part)| part.sections)
+        .collect();
+    Ok(Ran {
+        done,
+        stages,
+        sections,
+    })
+}
+
+/// The simulation result of a run scenario.
+pub fn simulation(r: &Ran) -> Arc<SimulationResult> {
+    r.done
+        .arc(r.stages.simulate.expect("a simulation stage"))
         .expect("a simulation")
 }
 
-/// The vehicle modes of a plan result.
-pub fn vehicle_modes(r: &PlanResult) -> Arc<dvti::exec::dynamics::VehicleModesResult> {
-    r.outputs
-        .iter()
-        .find_map(|o| match o {
-            StageOutput::Dyn(d) => d.vehicle_modes.clone(),
-            _ => None,
-        })
+/// The vehicle modes of a run scenario.
+pub fn vehicle_modes(r: &Ran) -> Arc<dvti::exec::dynamics::VehicleModesResult> {
+    r.done
+        .arc(r.stages.vehicle.expect("a vehicle stage"))
         .expect("vehicle modes")
 }
 
 /// The scenario error's diagnostic (panics on success or another error kind).
-pub fn diagnostic(r: Result<PlanResult, ExecError>) -> dvti::diag::Diagnostic {
+pub fn diagnostic(r: Result<Ran, ExecError>) -> dvti::diag::Diagnostic {
     match r {
         Err(ExecError::Scenario(d)) => *d,
         Err(other) => panic!("expected a scenario diagnostic, got {other}"),
@@ -92,7 +111,7 @@ pub fn diagnostic(r: Result<PlanResult, ExecError>) -> dvti::diag::Diagnostic {
 pub fn has_stage(m: &ir::Module, name: &str, tag: &str) -> bool {
     let sc = m.scenario(name).expect("scenario");
     plan_scenario(sc)
-        .stages
-        .iter()
-        .any(|s| s.kind.tag() == tag && !matches!(s.kind, StageKind::ClosedForm(_)))
+        .graph
+        .stages()
+        .any(|s| s.tag == tag && s.tag != "closed-form")
 }

@@ -137,3 +137,37 @@ pub fn data_error(e: ExecError) -> dvti::data::DataError {
 pub fn csv(t: &dvti::report::Table) -> String {
     dvti::report::render::table_csv(t).expect("table renders")
 }
+
+/// A track's stages run directly, with their report: the stage outputs (the track, its
+/// calibration or stand-in) and the sections and data sets the report makes of them.
+pub struct Ran {
+    /// The track with per-seat stiffness.
+    pub track: dvti_fem::Track,
+    /// The calibration, for a Benkelman source.
+    pub calibration: Option<dvti_fem::Calibration>,
+    /// The drawn stand-in, for a `stand_in` source.
+    pub stand_in: Option<dvti::exec::stiffness::StandIn>,
+    /// Report sections in order.
+    pub sections: Vec<dvti::report::Section>,
+    /// JSON data sets.
+    pub data: Vec<(String, serde_json::Value)>,
+}
+
+/// Runs a track's stages ([`dvti::exec::stiffness::run`]) and makes its report
+/// ([`dvti::report::sections::stiffness::of_run`]) for `reports`.
+pub fn run(
+    track: &Track,
+    wheel_load: Option<f64>,
+    reports: &[dvti::ir::Report],
+    ctx: &mut dvti::exec::StageCtx,
+) -> Result<Ran, ExecError> {
+    let r = dvti::exec::stiffness::run(track, wheel_load, ctx)?;
+    let part = dvti::report::sections::stiffness::of_run(track, &r, reports)?;
+    Ok(Ran {
+        calibration: r.output.calibration().cloned(),
+        stand_in: r.output.stand_in().cloned(),
+        track: r.output.track,
+        sections: part.sections,
+        data: part.data,
+    })
+}
