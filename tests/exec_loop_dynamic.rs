@@ -3,11 +3,13 @@
 //! `loop_wheel_flat.dvti` runs the loop against the same vehicle and track without the flat
 //! (integrated at 0.1 ms) and must find, place and size it, and add nothing else.
 
-use dvti::report::bundle::build_bundle;
+use dvti::exec::closed_loop::LoopOutput;
+use dvti::exec::{build_graph, Unit};
+use dvti::report::bundle::{assemble, build_bundle};
 use dvti::resolve::check_files;
 use std::path::Path;
 
-fn bundle_of(file: &str) -> dvti::report::Bundle {
+fn module_of(file: &str) -> (dvti::ir::Module, String) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("scenarios")
         .join(file);
@@ -18,7 +20,12 @@ fn bundle_of(file: &str) -> dvti::report::Bundle {
         dvti::diag::render_plain(&checked.diagnostics)
     );
     let text = std::fs::read_to_string(&path).unwrap();
-    build_bundle(&checked.modules[0], &text).unwrap_or_else(|e| panic!("{file}: {e}"))
+    (checked.modules.into_iter().next().unwrap(), text)
+}
+
+fn bundle_of(file: &str) -> dvti::report::Bundle {
+    let (module, text) = module_of(file);
+    build_bundle(&module, &text).unwrap_or_else(|e| panic!("{file}: {e}"))
 }
 
 /// The shipped measurement is exactly what the truth scenario exports (determinism, and
@@ -45,9 +52,43 @@ fn the_shipped_series_is_the_truth_scenarios_export() {
 /// residual, the flat is added, its depth is within 5 % of the truth's 0.6 mm and its start
 /// within 10 mm of 1.3 m, and the error falls by more than 10×. (Tolerances: the model
 /// integrates 4× coarser than the truth, which leaves a residual of a few kN at the impacts.)
+///
+/// The loop is a stage of the file's graph: it reads the scenario's own frame and modal
+/// track stages (shared, not rebuilt), adds no simulation of its own, and runs the base
+/// co-simulation exactly once (the residual and the report's base series are one run).
 #[test]
 fn the_loop_finds_and_sizes_the_undeclared_flat() {
-    let b = bundle_of("loop_wheel_flat.dvti");
+    let (module, text) = module_of("loop_wheel_flat.dvti");
+    let g = build_graph(&module);
+    let stages = g
+        .units
+        .iter()
+        .find_map(|u| match u {
+            Unit::Scenario { stages, .. } => Some(stages.clone()),
+            _ => None,
+        })
+        .expect("the base scenario");
+    let lp = g
+        .units
+        .iter()
+        .find_map(|u| match u {
+            Unit::Loop { stage, .. } => Some(*stage),
+            _ => None,
+        })
+        .expect("the loop");
+    let needs = &g.graph.info(lp.id()).expect("loop stage").inputs;
+    assert!(needs.contains(&stages.frame.expect("frame").id()), "{needs:?}");
+    assert!(needs.contains(&stages.track_modes.expect("modal track").id()), "{needs:?}");
+    let sims = g.graph.stages().filter(|s| s.tag == "simulate").count();
+    assert_eq!(sims, 1, "only the scenario simulates");
+    let done = dvti::exec::run(&g.graph, &g.name).expect("runs");
+    match done.get(lp).expect("loop ran") {
+        LoopOutput::WheelLoad(w) => assert_eq!(w.base_runs, 1, "base co-simulations"),
+        LoopOutput::Deflection(_) => panic!("a wheel-load loop"),
+    }
+    let b = assemble(&module, &text, &g, &done)
+        .expect("bundle")
+        .bundle;
     let (_, data) = b
         .data
         .iter()
