@@ -9,6 +9,7 @@
 //!   track covering every run that uses it, condensed once to a modal track (Model 3);
 //! - [`simulate`]: `Simulate` stage, the vehicle over rigid (Model 2), quasi-static (Model 3)
 //!   or modal flexible track (Model 4), and its post-processing ([`post`]);
+//! - `result`: what a simulation produced ([`SimulationResult`]);
 //! - [`vehicle`]: IR vehicle → `dvti_dyn::Vehicle`; [`setup`]: what a co-simulation of a
 //!   scenario runs (shared with the loop's wheel-load model).
 //!
@@ -25,6 +26,7 @@ pub mod defects;
 pub mod frame;
 pub mod modes;
 pub mod post;
+mod result;
 pub mod setup;
 pub mod simulate;
 pub mod track;

@@ -98,3 +98,38 @@ fn explain_shows_a_new_track_hash_when_wheel_load_changes() {
     let d = explain(&source("uniform", "  run_length = 60 m\n  wheel_load = 110 kN\n"));
     assert_eq!(hash_of(&c, "fem-track"), hash_of(&d, "fem-track"));
 }
+
+/// Model 4 of section 4: four scenarios on two tracks (measured and uniform), each track
+/// under two geometries with the same run frame. The modal track is condensed once per
+/// track and shared by its two scenarios: two condensations, not four.
+#[test]
+fn model4_section4_condenses_two_tracks_not_four() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/model4_section4.dvti");
+    let checked = dvti::resolve::check_files(&[path]);
+    assert!(
+        !checked.has_errors(),
+        "{}",
+        dvti::diag::render_plain(&checked.diagnostics)
+    );
+    let g = build_graph(&checked.modules[0]);
+    let condensations: Vec<usize> = g
+        .graph
+        .stages()
+        .enumerate()
+        .filter(|(_, s)| s.tag == "track-modes")
+        .map(|(i, _)| i)
+        .collect();
+    assert_eq!(condensations.len(), 2, "{}", g.graph.explain(&g.name));
+    let mut users = vec![0; condensations.len()];
+    for u in &g.units {
+        let dvti::exec::Unit::Scenario { stages, .. } = u else {
+            continue;
+        };
+        let id = stages.track_modes.expect("a flexible scenario").id();
+        let k = condensations.iter().position(|&c| c == id).expect("listed");
+        users[k] += 1;
+        assert!(stages.simulate.is_some(), "each scenario simulates");
+    }
+    assert_eq!(users, vec![2, 2], "each modal track serves two scenarios");
+    assert_eq!(g.graph.stages().filter(|s| s.tag == "simulate").count(), 4);
+}

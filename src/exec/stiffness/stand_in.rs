@@ -189,10 +189,9 @@ impl Model<'_> {
 fn zimmermann_support(ei: f64, a: f64, q: f64, y0: f64) -> f64 {
     (q * a / (2.0 * y0)).powf(4.0 / 3.0) * (4.0 * ei * a).powf(-1.0 / 3.0)
 }
-
-/// Draws the stand-in for `track` and returns the FEM track (declared layers, drawn ballast
-/// springs) with the drawn seats.
-pub fn draw(track: &ir::Track, d: &Declared, span: Span) -> Result<(Track, StandIn), ExecError> {
+/// Refuses a stand-in that cannot be drawn: a mean, sd or wheel load out of range, a seat
+/// count outside 2…[`MAX_SEATS`], or one that differs from the track's.
+fn check_declared(track: &ir::Track, d: &Declared, span: Span) -> Result<(), ExecError> {
     let bad = |message: String, help: &str| ExecError::at(span, "stand_in", message, help);
     let positive = |v: f64| v.is_finite() && v > 0.0;
     if !(positive(d.mean) && d.sd.is_finite() && d.sd >= 0.0 && positive(d.wheel_load)) {
@@ -223,52 +222,20 @@ pub fn draw(track: &ir::Track, d: &Declared, span: Span) -> Result<(Track, Stand
             "make the two seat counts equal (or leave `seats` out of the track)",
         ));
     }
-    let template = convert::seat_template(track);
-    let core_x = convert::core_positions(track, d.seats)?;
-    let x = convert::with_boundary(&core_x, track.boundary_seats);
-    let mut twin = template;
-    twin.sleeper_mass = 0.0;
-    twin.ballast_mass = 0.0;
-    let fem = convert::fem_track(track, x.clone(), vec![twin; x.len()])?;
+    Ok(())
+}
+
+/// The ballast log-sd σ whose seats deflect with the declared sd, the median ballast K0
+/// that keeps the declared mean, and the seats' deflections: a secant on
+/// ln sd(σ) − ln sd_target over ln σ, bracketed, capped at [`MAX_LOG_SD`].
+fn search_sigma(
+    model: &mut Model<'_>,
+    k_start: f64,
+    d: &Declared,
+    span: Span,
+) -> Result<(f64, f64, Vec<f64>), ExecError> {
+    let bad = |message: String, help: &str| ExecError::at(span, "stand_in", message, help);
     let fem_err = |e: dvti_fem::FemError| ExecError::solver(span, "stand-in stiffness", e);
-    let solver = StaticSolver::new(&fem, &convert::fem_mesh(&track.mesh)).map_err(fem_err)?;
-    if solver.assembled().springs.len() != x.len() {
-        return Err(bad(
-            "the static stand-in model must have one spring per seat".into(),
-            "this is an internal error; please report it",
-        ));
-    }
-    let z = standard_normals(d.seed, d.seats);
-    let mut model = Model {
-        solver,
-        template,
-        core_x: core_x.clone(),
-        n_boundary: track.boundary_seats,
-        z: &z,
-        wheel_load: d.wheel_load,
-        evaluations: 0,
-    };
-
-    // Start K0 from Zimmermann's inverse of the mean (pad and fixed layers subtracted).
-    let a = (core_x.last().copied().unwrap_or(0.0) - core_x[0]) / (d.seats - 1) as f64;
-    let c = zimmermann_support(fem.rail.bending_stiffness(), a, d.wheel_load, d.mean);
-    let fixed_compliance = 1.0 / convert::seat_total(&template, f64::INFINITY);
-    let k_start = match 1.0 / c - fixed_compliance {
-        rest if rest > 0.0 => 1.0 / rest,
-        _ => {
-            return Err(bad(
-                format!(
-                    "mean deflection {:.3} mm is out of reach: the pad and the fixed layers \
-                     alone deflect more under {:.1} kN",
-                    d.mean * 1e3,
-                    d.wheel_load / 1e3
-                ),
-                "declare a larger mean deflection or stiffer pad/layers",
-            ))
-        }
-    };
-
-    // σ search: secant on ln sd(σ) − ln sd_target over ln σ, bracketed, capped at MAX_LOG_SD.
     let cv = d.sd / d.mean;
     let (mut k0, mut w) = model.fit_mean(k_start, 0.0, d.mean).map_err(fem_err)?;
     let mut sigma = 0.0;
@@ -333,6 +300,61 @@ pub fn draw(track: &ir::Track, d: &Declared, span: Span) -> Result<(Track, Stand
             ));
         }
     }
+    Ok((k0, sigma, w))
+}
+
+
+/// Draws the stand-in for `track` and returns the FEM track (declared layers, drawn ballast
+/// springs) with the drawn seats.
+pub fn draw(track: &ir::Track, d: &Declared, span: Span) -> Result<(Track, StandIn), ExecError> {
+    check_declared(track, d, span)?;
+    let bad = |message: String, help: &str| ExecError::at(span, "stand_in", message, help);
+    let template = convert::seat_template(track);
+    let core_x = convert::core_positions(track, d.seats)?;
+    let x = convert::with_boundary(&core_x, track.boundary_seats);
+    let mut twin = template;
+    twin.sleeper_mass = 0.0;
+    twin.ballast_mass = 0.0;
+    let fem = convert::fem_track(track, x.clone(), vec![twin; x.len()])?;
+    let fem_err = |e: dvti_fem::FemError| ExecError::solver(span, "stand-in stiffness", e);
+    let solver = StaticSolver::new(&fem, &convert::fem_mesh(&track.mesh)).map_err(fem_err)?;
+    if solver.assembled().springs.len() != x.len() {
+        return Err(bad(
+            "the static stand-in model must have one spring per seat".into(),
+            "this is an internal error; please report it",
+        ));
+    }
+    let z = standard_normals(d.seed, d.seats);
+    let mut model = Model {
+        solver,
+        template,
+        core_x: core_x.clone(),
+        n_boundary: track.boundary_seats,
+        z: &z,
+        wheel_load: d.wheel_load,
+        evaluations: 0,
+    };
+
+    // Start K0 from Zimmermann's inverse of the mean (pad and fixed layers subtracted).
+    let a = (core_x.last().copied().unwrap_or(0.0) - core_x[0]) / (d.seats - 1) as f64;
+    let c = zimmermann_support(fem.rail.bending_stiffness(), a, d.wheel_load, d.mean);
+    let fixed_compliance = 1.0 / convert::seat_total(&template, f64::INFINITY);
+    let k_start = match 1.0 / c - fixed_compliance {
+        rest if rest > 0.0 => 1.0 / rest,
+        _ => {
+            return Err(bad(
+                format!(
+                    "mean deflection {:.3} mm is out of reach: the pad and the fixed layers \
+                     alone deflect more under {:.1} kN",
+                    d.mean * 1e3,
+                    d.wheel_load / 1e3
+                ),
+                "declare a larger mean deflection or stiffer pad/layers",
+            ))
+        }
+    };
+
+    let (k0, sigma, w) = search_sigma(&mut model, k_start, d, span)?;
     let ballast = model.ballast(k0, sigma);
     let (mean, sd) = mean_sd(&w);
     let seats: Vec<StandInSeat> = core_x

@@ -17,6 +17,7 @@ use crate::report::plot::{line_plot, loglog_plot, Axis, LegendPosition, LinePlot
 use crate::report::{Cell, Figure, Section, Table};
 use crate::syntax::Span;
 use dvti_loop::structure::StructureReport;
+use dvti_loop::dynamic_loop::{DipEstimate, FlatEstimate};
 use dvti_loop::DynamicReport;
 use dvti_signal::{periodogram, Detrend};
 
@@ -114,10 +115,40 @@ pub fn dynamic_loop_sections(
     let r = report;
     let n = series.measured.len();
     let duration = n as f64 / series.sample_rate;
+    let summary = summary_table(&id, r, duration);
+    let mut first = Section::new("Closed loop: measured wheel load against the model")
+        .paragraph(format!(
+            "{} samples at {} Hz ({} s). Base model (no candidate effect): RMS error {} kN, \
+             max {} kN (model − measured). {}. Final model: RMS {} kN, max {} kN, a \
+             reduction by a factor {}.",
+            r.n_samples,
+            trimmed(r.sample_rate, 1),
+            fixed(duration, 3),
+            fixed(kn(r.rms_before), 3),
+            fixed(kn(r.max_before), 3),
+            r.decision,
+            fixed(kn(r.rms_after), 3),
+            fixed(kn(r.max_after), 3),
+            fixed(r.reduction_factor, 2)
+        ))
+        .table(summary);
+    if let Some(f) = &r.flat {
+        first = first.table(flat_table(&id, f));
+    }
+    if let Some(d) = &r.dip {
+        first = first.table(dip_table(&id, d));
+    }
+    let tests = tests_section(&id, r, series);
+    let figures = figures_section(&id, r, series, span)?;
+    Ok(named(vec![first, tests, figures], name))
+}
+
+/// The summary table: record, frequencies, errors before and after, decision.
+fn summary_table(id: &str, r: &DynamicReport, duration: f64) -> Table {
     let text = |q: &str, v: String| vec![Cell::text(q), Cell::text(v), Cell::Empty];
     let num =
         |q: &str, v: f64, d: u8, unit: &str| vec![Cell::text(q), Cell::num(v, d), Cell::text(unit)];
-    let summary = Table::new(
+    Table::new(
         format!("{id}_summary"),
         "Closed loop on the wheel load: summary",
     )
@@ -140,86 +171,15 @@ pub fn dynamic_loop_sections(
         3,
         "kN",
     ))
-    .row(text("decision", r.decision.clone()));
-    let mut first = Section::new("Closed loop: measured wheel load against the model")
-        .paragraph(format!(
-            "{} samples at {} Hz ({} s). Base model (no candidate effect): RMS error {} kN, \
-             max {} kN (model − measured). {}. Final model: RMS {} kN, max {} kN, a \
-             reduction by a factor {}.",
-            r.n_samples,
-            trimmed(r.sample_rate, 1),
-            fixed(duration, 3),
-            fixed(kn(r.rms_before), 3),
-            fixed(kn(r.max_before), 3),
-            r.decision,
-            fixed(kn(r.rms_after), 3),
-            fixed(kn(r.max_after), 3),
-            fixed(r.reduction_factor, 2)
-        ))
-        .table(summary);
-    if let Some(f) = &r.flat {
-        let depth_decimals =
-            interval_decimals(f.depth_interval.0 * 1e3, f.depth_interval.1 * 1e3, 3);
-        let circumference = 2.0 * std::f64::consts::PI * f.flat.wheel_radius;
-        let flat = Table::new(format!("{id}_flat"), "Fitted wheel flat")
-            .column("quantity", None)
-            .column("value", None)
-            .column("95 % lower", None)
-            .column("95 % upper", None)
-            .column("unit", None)
-            .row(vec![
-                Cell::text("depth"),
-                Cell::num(f.flat.depth * 1e3, depth_decimals),
-                Cell::num(f.depth_interval.0 * 1e3, depth_decimals),
-                Cell::num(f.depth_interval.1 * 1e3, depth_decimals),
-                Cell::text("mm"),
-            ])
-            .row(vec![
-                Cell::text("length √(8·R·d)"),
-                Cell::num(f.length * 1e3, 1),
-                Cell::Empty,
-                Cell::Empty,
-                Cell::text("mm"),
-            ])
-            .row(vec![
-                Cell::text("position along the tread (from the start of the record)"),
-                Cell::num(f.flat.start, 3),
-                Cell::Empty,
-                Cell::Empty,
-                Cell::text("m"),
-            ])
-            .row(vec![
-                Cell::text("position angle"),
-                Cell::num(360.0 * f.flat.start / circumference, 1),
-                Cell::Empty,
-                Cell::Empty,
-                Cell::text("°"),
-            ])
-            .row(vec![
-                Cell::text("wheel radius"),
-                Cell::num(f.flat.wheel_radius * 1e3, 1),
-                Cell::Empty,
-                Cell::Empty,
-                Cell::text("mm"),
-            ]);
-        first = first.table(flat);
-    }
-    if let Some(d) = &r.dip {
-        let depth_decimals =
-            interval_decimals(d.depth_interval.0 * 1e3, d.depth_interval.1 * 1e3, 3);
-        let row = |q: &str, v: f64, dec: u8, unit: &str| {
-            vec![
-                Cell::text(q),
-                Cell::num(v, dec),
-                Cell::Empty,
-                Cell::Empty,
-                Cell::text(unit),
-            ]
-        };
-        let dip = Table::new(
-            format!("{id}_dip"),
-            "Fitted rail dip (dipped joint or local irregularity)",
-        )
+    .row(text("decision", r.decision.clone()))
+}
+
+/// The fitted wheel flat with its depth interval.
+fn flat_table(id: &str, f: &FlatEstimate) -> Table {
+    let depth_decimals =
+        interval_decimals(f.depth_interval.0 * 1e3, f.depth_interval.1 * 1e3, 3);
+    let circumference = 2.0 * std::f64::consts::PI * f.flat.wheel_radius;
+    Table::new(format!("{id}_flat"), "Fitted wheel flat")
         .column("quantity", None)
         .column("value", None)
         .column("95 % lower", None)
@@ -227,22 +187,83 @@ pub fn dynamic_loop_sections(
         .column("unit", None)
         .row(vec![
             Cell::text("depth"),
-            Cell::num(d.dip.depth * 1e3, depth_decimals),
-            Cell::num(d.depth_interval.0 * 1e3, depth_decimals),
-            Cell::num(d.depth_interval.1 * 1e3, depth_decimals),
+            Cell::num(f.flat.depth * 1e3, depth_decimals),
+            Cell::num(f.depth_interval.0 * 1e3, depth_decimals),
+            Cell::num(f.depth_interval.1 * 1e3, depth_decimals),
             Cell::text("mm"),
         ])
-        .row(row("length", d.dip.length, 3, "m"))
-        .row(row("start x0 (run coordinate)", d.dip.x0, 3, "m"))
-        .row(row(
-            "located at (largest local residual)",
-            d.located_at_time,
-            3,
-            "s",
-        ));
-        first = first.table(dip);
-    }
-    let tests = Section::new("Closed loop (wheel load): structure tests and evidence")
+        .row(vec![
+            Cell::text("length √(8·R·d)"),
+            Cell::num(f.length * 1e3, 1),
+            Cell::Empty,
+            Cell::Empty,
+            Cell::text("mm"),
+        ])
+        .row(vec![
+            Cell::text("position along the tread (from the start of the record)"),
+            Cell::num(f.flat.start, 3),
+            Cell::Empty,
+            Cell::Empty,
+            Cell::text("m"),
+        ])
+        .row(vec![
+            Cell::text("position angle"),
+            Cell::num(360.0 * f.flat.start / circumference, 1),
+            Cell::Empty,
+            Cell::Empty,
+            Cell::text("°"),
+        ])
+        .row(vec![
+            Cell::text("wheel radius"),
+            Cell::num(f.flat.wheel_radius * 1e3, 1),
+            Cell::Empty,
+            Cell::Empty,
+            Cell::text("mm"),
+        ])
+}
+
+/// The fitted rail dip with its depth interval.
+fn dip_table(id: &str, d: &DipEstimate) -> Table {
+    let depth_decimals =
+        interval_decimals(d.depth_interval.0 * 1e3, d.depth_interval.1 * 1e3, 3);
+    let row = |q: &str, v: f64, dec: u8, unit: &str| {
+        vec![
+            Cell::text(q),
+            Cell::num(v, dec),
+            Cell::Empty,
+            Cell::Empty,
+            Cell::text(unit),
+        ]
+    };
+    Table::new(
+        format!("{id}_dip"),
+        "Fitted rail dip (dipped joint or local irregularity)",
+    )
+    .column("quantity", None)
+    .column("value", None)
+    .column("95 % lower", None)
+    .column("95 % upper", None)
+    .column("unit", None)
+    .row(vec![
+        Cell::text("depth"),
+        Cell::num(d.dip.depth * 1e3, depth_decimals),
+        Cell::num(d.depth_interval.0 * 1e3, depth_decimals),
+        Cell::num(d.depth_interval.1 * 1e3, depth_decimals),
+        Cell::text("mm"),
+    ])
+    .row(row("length", d.dip.length, 3, "m"))
+    .row(row("start x0 (run coordinate)", d.dip.x0, 3, "m"))
+    .row(row(
+        "located at (largest local residual)",
+        d.located_at_time,
+        3,
+        "s",
+    ))
+}
+
+/// The structure tests before and after and the evidence table.
+fn tests_section(id: &str, r: &DynamicReport, series: &DynamicSeries) -> Section {
+    Section::new("Closed loop (wheel load): structure tests and evidence")
         .table(structure_table(
             format!("{id}_structure_before"),
             "Structure tests on the base model's residual",
@@ -266,9 +287,7 @@ pub fn dynamic_loop_sections(
             "Structure tests on the final model's residual",
             &in_seconds(&r.structure_after, series.sample_rate),
             dynamic_location_unit,
-        ));
-    let figures = figures_section(&id, r, series, span)?;
-    Ok(named(vec![first, tests, figures], name))
+        ))
 }
 
 /// The plotted window: all samples of a short record, else 1.5 wheel revolutions (at most
