@@ -4,9 +4,9 @@
 
 use dvti::exec::geometry::analysis::analyse;
 use dvti::exec::geometry::{evaluate, evaluate_traced, spectrum, statistics, SourceStep};
-use dvti::report::sections::geometry::{report, ReportOptions};
 use dvti::exec::{ExecError, StageCtx};
 use dvti::ir::{Band, Geometry, GeometryKind, Spectrum};
+use dvti::report::sections::geometry::{report, ReportOptions};
 use dvti::solve::signal::{ErriPsd, SpectralDensity, WavelengthBand};
 use dvti::syntax::Span;
 

@@ -5,9 +5,9 @@
 
 use dvti::data::DataErrorKind;
 use dvti::exec::geometry::{evaluate, evaluate_traced, SourceStep};
-use dvti::report::sections::geometry::excitation_export;
 use dvti::exec::{ExecError, StageCtx};
 use dvti::ir::{Band, Chord, DataFile, Geometry, GeometryKind};
+use dvti::report::sections::geometry::excitation_export;
 use dvti::solve::signal::{
     self as signal, band_limit, predicted_floor_error, synthesize, versine, Direction, ErriPsd,
     Level, Profile, ReconstructParams, SynthesisRequest, WavelengthBand,

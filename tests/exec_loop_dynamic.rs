@@ -77,8 +77,14 @@ fn the_loop_finds_and_sizes_the_undeclared_flat() {
         })
         .expect("the loop");
     let needs = &g.graph.info(lp.id()).expect("loop stage").inputs;
-    assert!(needs.contains(&stages.frame.expect("frame").id()), "{needs:?}");
-    assert!(needs.contains(&stages.track_modes.expect("modal track").id()), "{needs:?}");
+    assert!(
+        needs.contains(&stages.frame.expect("frame").id()),
+        "{needs:?}"
+    );
+    assert!(
+        needs.contains(&stages.track_modes.expect("modal track").id()),
+        "{needs:?}"
+    );
     let sims = g.graph.stages().filter(|s| s.tag == "simulate").count();
     assert_eq!(sims, 1, "only the scenario simulates");
     let done = dvti::exec::run(&g.graph, &g.name).expect("runs");
@@ -86,9 +92,7 @@ fn the_loop_finds_and_sizes_the_undeclared_flat() {
         LoopOutput::WheelLoad(w) => assert_eq!(w.base_runs, 1, "base co-simulations"),
         LoopOutput::Deflection(_) => panic!("a wheel-load loop"),
     }
-    let b = assemble(&module, &text, &g, &done)
-        .expect("bundle")
-        .bundle;
+    let b = assemble(&module, &text, &g, &done).expect("bundle").bundle;
     let (_, data) = b
         .data
         .iter()

@@ -11,10 +11,10 @@
 mod exec_static_support;
 
 use dvti::exec::stiffness::calibrated_track;
-use exec_static_support::run;
 use dvti::exec::StageCtx;
 use dvti::ir::Report;
 use exec_static_support as sup;
+use exec_static_support::run;
 
 fn table<'a>(s: &'a [dvti::report::Section], id: &str) -> &'a dvti::report::Table {
     s.iter()

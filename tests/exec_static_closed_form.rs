@@ -7,12 +7,12 @@
 mod exec_static_support;
 
 use dvti::exec::closed_form::run;
-use dvti::report::sections::closed_form::sections;
 use dvti::exec::StageCtx;
 use dvti::ir::{
     Analysis, AnalysisKind, Db1993, Db1993Case, LimitCurve, MinLength, TrackQuality, TrainKind,
     Wavelength, Zimmermann, ZimmermannCase,
 };
+use dvti::report::sections::closed_form::sections;
 use dvti::report::{Cell, Section, Table};
 use dvti::syntax::Span;
 use exec_static_support as sup;

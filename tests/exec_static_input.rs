@@ -6,10 +6,10 @@ mod exec_static_support;
 
 use dvti::data::DataErrorKind;
 use dvti::exec::stiffness::calibrated_track;
-use exec_static_support::run;
 use dvti::exec::{ExecError, StageCtx};
 use dvti::ir::Spacing;
 use exec_static_support as sup;
+use exec_static_support::run;
 use std::io::Write;
 
 /// A track calibrated (least squares) against a temporary file with `text`.

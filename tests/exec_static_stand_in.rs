@@ -5,11 +5,11 @@
 mod exec_static_support;
 
 use dvti::exec::stiffness::calibrated_track;
-use exec_static_support::run;
 use dvti::exec::StageCtx;
 use dvti::ir::{StiffnessKind, StiffnessSource, Track};
 use dvti::syntax::Span;
 use exec_static_support as sup;
+use exec_static_support::run;
 
 fn stand_in(sd_mm: f64, seed: u64, wheel_load: Option<f64>) -> Track {
     Track {

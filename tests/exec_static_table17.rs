@@ -8,11 +8,11 @@
 
 mod exec_static_support;
 
-use exec_static_support::run;
 use dvti::exec::StageCtx;
 use dvti::ir::Report;
 use dvti::report::{Cell, Table};
 use exec_static_support as sup;
+use exec_static_support::run;
 
 fn table17(file: &str, q: f64) -> Table {
     let track = sup::calibrated(file, q, sup::least_squares());

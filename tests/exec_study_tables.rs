@@ -92,14 +92,24 @@ fn tiny_study_gives_the_dissertation_table_layouts() {
         ]
     );
     // Every modal track was condensed once and shared by the runs of its stiffness level.
-    let mut modal: Vec<usize> = runs.iter().filter_map(|(_, r)| r.track_modes).map(|h| h.id()).collect();
+    let mut modal: Vec<usize> = runs
+        .iter()
+        .filter_map(|(_, r)| r.track_modes)
+        .map(|h| h.id())
+        .collect();
     modal.sort_unstable();
-    for id in modal.iter().copied().collect::<std::collections::BTreeSet<_>>() {
+    for id in modal
+        .iter()
+        .copied()
+        .collect::<std::collections::BTreeSet<_>>()
+    {
         let users = modal.iter().filter(|&&i| i == id).count();
         assert_eq!(users, 4, "modal track stage {id} is shared by {users} runs");
     }
     for (_, r) in runs {
-        let d = done.get(r.track_modes.expect("a modal track")).expect("ran");
+        let d = done
+            .get(r.track_modes.expect("a modal track"))
+            .expect("ran");
         assert_eq!(d.tracks.len(), 1);
     }
     // Perfect geometry on uniform track (run 100/200): DLF at the static level of the

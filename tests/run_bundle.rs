@@ -3,8 +3,8 @@
 //! Two runs of the same inputs must give byte-identical bundles except `timing.json`, and a
 //! failing run must leave no bundle (and not replace an existing one).
 
-use dvti::report::bundle::build_bundle;
 use dvti::exec::graph::plan_scenario;
+use dvti::report::bundle::build_bundle;
 use dvti::report::write_bundle;
 use dvti::resolve::check_files;
 use std::collections::BTreeMap;

@@ -3,9 +3,9 @@
 
 use crate::diag::render_terminal;
 use crate::diag::text::{escape_line, escape_text, path_line};
-use crate::report::bundle::build_graph_bundle;
 use crate::exec::ExecError;
 use crate::input::InputKind;
+use crate::report::bundle::build_graph_bundle;
 use crate::report::{check_output, write_bundle_with, ReportError, WriteOptions};
 use crate::resolve::check_files;
 use miette::{GraphicalReportHandler, GraphicalTheme};

@@ -125,17 +125,24 @@ pub fn measured_peak() -> Option<u64> {
     Some(kib * 1024)
 }
 
-/// The estimated peak of everything a file runs, bytes (the largest unit's).
+/// The estimated peak of everything a file runs, bytes (all its stages at once).
 pub fn module_peak(m: &ir::Module, threads: usize) -> f64 {
     graph_peak(&build_graph(m), threads)
 }
 
-/// [`module_peak`] of a built graph.
+/// [`module_peak`] of a built graph: the runner runs the whole graph at once and keeps
+/// every stage's output until the bundle is assembled, so the peak is that of all its
+/// stages (each once), not of the largest unit.
 pub fn graph_peak(g: &FileGraph<'_>, threads: usize) -> f64 {
-    graph_estimates(g)
-        .iter()
-        .map(|(_, e)| estimate::peak_bytes(e, threads))
-        .fold(0.0, f64::max)
+    estimate::peak_bytes(&all_estimates(g), threads)
+}
+
+/// The estimate of every stage of the graph, each once, in stage order.
+fn all_estimates(g: &FileGraph<'_>) -> Vec<Estimate> {
+    let rows = |f: &ir::DataFile| benkelman_size(f);
+    (0..g.graph.len())
+        .filter_map(|id| g.graph.estimate(id, &rows))
+        .collect()
 }
 
 /// What a Benkelman file holds (distinct loaded and measured seat numbers, and readings),
@@ -196,8 +203,18 @@ pub fn check(m: &ir::Module, budget: &Budget, threads: usize) -> Vec<Diagnostic>
 
 /// [`check`] of a built graph.
 pub fn check_graph(g: &FileGraph<'_>, budget: &Budget, threads: usize) -> Vec<Diagnostic> {
+    let mut units = graph_estimates(g);
+    // Units that fit alone may not fit together: the graph runs them at once.
+    if units.len() > 1 {
+        let fits =
+            |(_, e): &(String, Vec<Estimate>)| estimate::peak_bytes(e, threads) <= budget.bytes;
+        if units.iter().all(fits) {
+            let all = format!("every declaration of `{}` run together", g.name);
+            units = vec![(all, all_estimates(g))];
+        }
+    }
     let mut diags = Vec::new();
-    for (unit, stages) in graph_estimates(g) {
+    for (unit, stages) in units {
         let peak = estimate::peak_bytes(&stages, threads);
         if peak <= budget.bytes {
             continue;

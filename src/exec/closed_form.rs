@@ -6,7 +6,7 @@
 //! has the dissertation's inputs (a comparison, never a result); `report` lays them out as the
 //! dissertation prints them.
 
-use super::{check_finite, ExecError, Exec, StageCtx};
+use super::{check_finite, Exec, ExecError, StageCtx};
 use crate::analytic::{self, Db1993 as DbInput, Db1993Result, LimitCurveResult, TrainType};
 use crate::ir::{self, AnalysisKind, TrainKind};
 use crate::plan::{Outputs, Stage, StageHasher, StageId};
@@ -91,7 +91,6 @@ pub mod reference {
         (20.0, [1.11, 1.67, 2.20, 2.78, 3.47, 4.17, 4.86]),
     ];
 }
-
 
 /// One Zimmermann case: the series stiffness, the solution, its deflection line and, for the
 /// dissertation's inputs, Table 1's printed column.

@@ -23,23 +23,21 @@ pub(crate) mod files;
 use super::estimate::{self, Env, Estimate};
 use super::{check_finite, Exec, ExecError, StageCtx};
 use crate::data::wagon::WagonChannel;
-use crate::diag::Diagnostic;
-use crate::ir::{Band, Geometry, GeometryKind, Spectrum};
 use crate::format::significant;
+use crate::ir::{Band, Geometry, GeometryKind, Spectrum};
 use crate::syntax::Span;
 use dvti_signal::{
-    cut, ramp_in, scale_to_sd, synthesize, Direction, ErriPsd,
-    Profile, ReconstructParams, ReconstructStats, SignalError, SynthesisMethod, SynthesisOptions,
-    SynthesisRequest, SynthesisStats, WavelengthBand,
+    cut, ramp_in, scale_to_sd, synthesize, Direction, ErriPsd, Profile, ReconstructParams,
+    ReconstructStats, SignalError, SynthesisMethod, SynthesisOptions, SynthesisRequest,
+    SynthesisStats, WavelengthBand,
 };
 use serde::Serialize;
 
 pub use analysis::{
-    analyse, spectrum, statistics, GeometryAnalysis, GeometryStatistics, MovingSd,
-    SpectrumSummary,
+    analyse, spectrum, statistics, GeometryAnalysis, GeometryStatistics, MovingSd, SpectrumSummary,
 };
-pub use extent::{extent, Grid};
 use combine::{sum, sum_cut_warning};
+pub use extent::{extent, Grid};
 
 /// What a geometry stage produced.
 #[derive(Debug, Clone)]

@@ -135,9 +135,10 @@ impl Builder {
             return PlannedGeometry::None;
         };
         let key = serde_json::to_string(g).unwrap_or_default();
-        *self.extents.entry(key).or_insert_with(|| {
-            extent(g).map_or(PlannedGeometry::Unknown, PlannedGeometry::Known)
-        })
+        *self
+            .extents
+            .entry(key)
+            .or_insert_with(|| extent(g).map_or(PlannedGeometry::Unknown, PlannedGeometry::Known))
     }
 
     /// A run's stages up to its frame.
@@ -191,7 +192,10 @@ impl Builder {
     }
 
     /// The modal track of the runs `group` (all on one track with the same modal settings).
-    fn track_modes(&mut self, group: &[(&ir::Scenario, &RunStages)]) -> Option<Handle<ModalTracks>> {
+    fn track_modes(
+        &mut self,
+        group: &[(&ir::Scenario, &RunStages)],
+    ) -> Option<Handle<ModalTracks>> {
         let (first, stages) = group.first()?;
         let t = first.track.as_ref()?;
         let frames = group

@@ -66,7 +66,10 @@ pub fn need<'a, T: Send + Sync + 'static>(
         ExecError::at(
             span,
             "internal",
-            format!("stage {} has not run before the stage that reads it", h.id()),
+            format!(
+                "stage {} has not run before the stage that reads it",
+                h.id()
+            ),
             "this is a bug in dvti's stage graph",
         )
     })

@@ -311,7 +311,10 @@ fn build(
                 return Err(ExecError::at(
                     source.span,
                     "internal",
-                    format!("track `{}` was calibrated without its measurement", track.name),
+                    format!(
+                        "track `{}` was calibrated without its measurement",
+                        track.name
+                    ),
                     "this is a bug in dvti's stage graph",
                 ));
             };

@@ -300,13 +300,7 @@ impl<R: Runtime> Graph<R> {
         let _ = writeln!(out, "graph {name} ({} stages)", self.entries.len());
         for (i, e) in self.entries.iter().enumerate() {
             let s = &e.info;
-            let _ = writeln!(
-                out,
-                "  [{i}] {:<14} {}  {}",
-                s.tag,
-                short(&s.hash),
-                s.label
-            );
+            let _ = writeln!(out, "  [{i}] {:<14} {}  {}", s.tag, short(&s.hash), s.label);
             if !s.inputs.is_empty() {
                 let ins: Vec<String> = s.inputs.iter().map(|j| format!("[{j}]")).collect();
                 let _ = writeln!(out, "        needs {}", ins.join(" "));

@@ -116,14 +116,19 @@ pub fn assemble(
             }
             Unit::Study { study, runs } => {
                 let summary = sections::study::sections(study, runs, done)?;
-                check_sections(study.span, &format!("study `{}`", study.name), &summary.sections)?;
-                all.sections.push(
-                    Section::new(format!("Study `{}`", study.name)).paragraph(format!(
-                        "{} runs, {} stages after sharing identical work.",
-                        study.runs.len(),
-                        ids.len()
-                    )),
-                );
+                check_sections(
+                    study.span,
+                    &format!("study `{}`", study.name),
+                    &summary.sections,
+                )?;
+                all.sections
+                    .push(
+                        Section::new(format!("Study `{}`", study.name)).paragraph(format!(
+                            "{} runs, {} stages after sharing identical work.",
+                            study.runs.len(),
+                            ids.len()
+                        )),
+                    );
                 all.sections.extend(summary.sections);
                 all.data.extend(summary.data);
             }
@@ -173,7 +178,11 @@ fn scenario_unit(
     let mut secs = Vec::new();
     for (id, part) in parts {
         if let Some(info) = g.graph.info(id) {
-            check_sections(info.span, &format!("stage `{}`", info.label), &part.sections)?;
+            check_sections(
+                info.span,
+                &format!("stage `{}`", info.label),
+                &part.sections,
+            )?;
         }
         secs.extend(part.sections);
         all.data.extend(part.data);

@@ -5,8 +5,8 @@
 
 use dvti::exec::dynamics::SimulationResult;
 use dvti::exec::graph::plan_scenario;
-use dvti::exec::{Done, RunStages, Unit};
 use dvti::exec::ExecError;
+use dvti::exec::{Done, RunStages, Unit};
 use dvti::ir;
 use std::sync::Arc;
 

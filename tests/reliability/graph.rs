@@ -89,13 +89,25 @@ fn explain_shows_a_new_track_modes_hash_when_run_length_changes() {
 #[test]
 fn explain_shows_a_new_track_hash_when_wheel_load_changes() {
     // A stand-in without its own wheel load draws its seats at the scenario's.
-    let a = explain(&source("drawn", "  run_length = 60 m\n  wheel_load = 100 kN\n"));
-    let b = explain(&source("drawn", "  run_length = 60 m\n  wheel_load = 110 kN\n"));
+    let a = explain(&source(
+        "drawn",
+        "  run_length = 60 m\n  wheel_load = 100 kN\n",
+    ));
+    let b = explain(&source(
+        "drawn",
+        "  run_length = 60 m\n  wheel_load = 110 kN\n",
+    ));
     assert_ne!(hash_of(&a, "fem-track"), hash_of(&b, "fem-track"));
     assert_ne!(hash_of(&a, "track-modes"), hash_of(&b, "track-modes"));
     // A uniform track does not read the wheel load: its stage is unchanged and shared.
-    let c = explain(&source("uniform", "  run_length = 60 m\n  wheel_load = 100 kN\n"));
-    let d = explain(&source("uniform", "  run_length = 60 m\n  wheel_load = 110 kN\n"));
+    let c = explain(&source(
+        "uniform",
+        "  run_length = 60 m\n  wheel_load = 100 kN\n",
+    ));
+    let d = explain(&source(
+        "uniform",
+        "  run_length = 60 m\n  wheel_load = 110 kN\n",
+    ));
     assert_eq!(hash_of(&c, "fem-track"), hash_of(&d, "fem-track"));
 }
 
@@ -104,7 +116,10 @@ fn explain_shows_a_new_track_hash_when_wheel_load_changes() {
 /// track and shared by its two scenarios: two condensations, not four.
 #[test]
 fn model4_section4_condenses_two_tracks_not_four() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/model4_section4.dvti");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/model4_section4.dvti"
+    );
     let checked = dvti::resolve::check_files(&[path]);
     assert!(
         !checked.has_errors(),

@@ -240,8 +240,7 @@ fn fit_series(
     candidates: &[DynamicCandidate],
     params: &DynamicParams,
 ) -> Result<Option<Fit>, LoopError> {
-    let (report, stats) =
-        dvti_loop::run_dynamic_loop(series, model, dsetup, candidates, params)?;
+    let (report, stats) = dvti_loop::run_dynamic_loop(series, model, dsetup, candidates, params)?;
     let n = series.values.len();
     let base = model.wheel_load(&vec![0.0; n], series.sample_rate)?;
     let excitation = match &report.flat {

@@ -146,7 +146,10 @@ impl Stage<Exec> for LoopStage {
             _ => Err(ExecError::at(
                 self.l.span,
                 "internal",
-                format!("loop `{}`: its inputs do not match its subject", self.l.name),
+                format!(
+                    "loop `{}`: its inputs do not match its subject",
+                    self.l.name
+                ),
                 "this is a bug in dvti's stage graph",
             )),
         }

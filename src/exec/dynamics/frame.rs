@@ -277,11 +277,17 @@ impl Stage<Exec> for FrameStage {
         self.spec.key(h);
         h.value(&self.vehicle);
         h.value(&self.geometry);
-        h.value(&(self.flexible, self.track.as_ref().map(|_| self.track_position)));
+        h.value(&(
+            self.flexible,
+            self.track.as_ref().map(|_| self.track_position),
+        ));
     }
 
     fn run(&self, inputs: &Outputs<'_>, _: &mut StageCtx) -> Result<FrameOutput, ExecError> {
-        let v = self.vehicle.as_ref().ok_or_else(|| missing_vehicle(&self.spec))?;
+        let v = self
+            .vehicle
+            .as_ref()
+            .ok_or_else(|| missing_vehicle(&self.spec))?;
         let c = convert(v)?;
         if self.flexible && self.track.is_none() {
             return Err(missing_track(&self.spec));

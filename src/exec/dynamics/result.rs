@@ -2,8 +2,10 @@
 //! spectra the report draws, the rail deflections and accelerations, and what the run used
 //! of its modal track.
 
+use super::frame::RunFrame;
 use super::post::{Distribution, Spectrum};
-use dvti_dyn::{ContactLoss, CosimStats, WheelHistory, WheelStatistics};
+use crate::ir;
+use dvti_dyn::{ContactLoss, CosimStats, WheelStatistics};
 use serde::Serialize;
 
 /// Rail deflection at one point of the track.

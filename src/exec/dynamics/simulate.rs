@@ -16,8 +16,8 @@
 //!   105 kN), else each wheel's own static load.
 
 use super::frame::{FrameOutput, RunFrame};
+use super::post::{self, Spectrum, PERCENTILE};
 pub use super::result::{AccelerationSummary, DeflectionPoint, SimulationResult, TrackInfo};
-use super::post::{self, Distribution, Spectrum, PERCENTILE};
 use super::setup::{cosim_setup, CosimSetup};
 use super::track::{fewer_modes, spacing_of, ModalTracks};
 use super::vehicle::vehicle_error;
@@ -29,10 +29,7 @@ use crate::format::significant;
 use crate::ir;
 use crate::plan::{Handle, Outputs, Stage, StageHasher, StageId};
 use crate::syntax::Span;
-use dvti_dyn::{
-    simulate, ContactLoss, CosimStats, DynError, PostParams, WheelHistory, WheelStatistics,
-};
-use serde::Serialize;
+use dvti_dyn::{simulate, CosimStats, DynError, PostParams, WheelHistory, WheelStatistics};
 use std::sync::Arc;
 
 /// Time step when the scenario declares none, s (the modal track's contact admits about

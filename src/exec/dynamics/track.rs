@@ -161,7 +161,15 @@ impl Stage<Exec> for TrackModesStage {
         ctx.settings(format!("track_modes.{}", t.name), &params);
         let mut out = ModalTracks::default();
         for (tp, range) in groups {
-            let built = build(t, Some(&self.first), res, tp, range, params, self.first.span)?;
+            let built = build(
+                t,
+                Some(&self.first),
+                res,
+                tp,
+                range,
+                params,
+                self.first.span,
+            )?;
             out.tracks.push(Arc::new(built));
         }
         Ok(out)
@@ -251,4 +259,3 @@ pub(crate) fn fewer_modes(sc: &ir::Scenario, asked: usize, b: &BuiltTrack) -> Di
         "write `track_modes = {kept}` (or fewer) so the scenario says what is computed"
     ))
 }
-

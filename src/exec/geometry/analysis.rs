@@ -202,4 +202,3 @@ pub fn spectrum(
         density_mm2_m: d,
     })
 }
-

@@ -14,7 +14,11 @@ const GRID_TOL: f64 = 1e-9;
 
 /// The warning for a sum whose sources reach beyond the stretch they all cover: the sum
 /// keeps only that stretch.
-pub(super) fn sum_cut_warning(parts: &[Profile], sum: &Profile, g: &Geometry) -> Option<Diagnostic> {
+pub(super) fn sum_cut_warning(
+    parts: &[Profile],
+    sum: &Profile,
+    g: &Geometry,
+) -> Option<Diagnostic> {
     let tol = 0.5 * sum.step_m;
     let cut: Vec<String> = parts
         .iter()

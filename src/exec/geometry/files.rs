@@ -13,8 +13,8 @@ use crate::data::excitation::{parse_excitation, ExcitationFile, LengthUnit};
 use crate::data::wagon::{read_wagon, WagonChannel, WagonData};
 use crate::data::{DataError, DataErrorKind, SourceText};
 use crate::exec::{ExecError, StageCtx};
-use crate::ir::{Band, Chord, DataFile};
 use crate::format::significant;
+use crate::ir::{Band, Chord, DataFile};
 use crate::syntax::Span;
 use dvti_signal::{
     predicted_floor_error, reconstruct, Direction, ErriPsd, Level, Profile, ReconstructParams,

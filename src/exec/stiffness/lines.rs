@@ -90,10 +90,7 @@ fn selection(seats: &PerSeat<'_>) -> Vec<(i64, Vec<&'static str>)> {
 
 /// The drawn seats of a calibration with their curves, or the solver's reason why the
 /// calibrated track cannot be solved.
-pub fn simulated(
-    c: &Calibration,
-    setup: &CalibrationSetup,
-) -> Result<Vec<DeflectionLine>, String> {
+pub fn simulated(c: &Calibration, setup: &CalibrationSetup) -> Result<Vec<DeflectionLine>, String> {
     let seats = per_seat(&c.points);
     let chosen = selection(&seats);
     let track = c.track(setup, 0.0).map_err(|e| e.to_string())?;

@@ -303,7 +303,6 @@ fn search_sigma(
     Ok((k0, sigma, w))
 }
 
-
 /// Draws the stand-in for `track` and returns the FEM track (declared layers, drawn ballast
 /// springs) with the drawn seats.
 pub fn draw(track: &ir::Track, d: &Declared, span: Span) -> Result<(Track, StandIn), ExecError> {

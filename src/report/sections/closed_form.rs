@@ -7,8 +7,8 @@
 //! print. Numbers are rounded as the dissertation prints them.
 
 use super::file_id;
-use crate::exec::closed_form::{ClosedFormOutput, Db1993Case, LimitCurveRow, MinLengthRow};
 use crate::exec::closed_form::{reference, ZimmermannCase};
+use crate::exec::closed_form::{ClosedFormOutput, Db1993Case, LimitCurveRow, MinLengthRow};
 use crate::exec::ExecError;
 use crate::format::trimmed;
 use crate::ir::{self, AnalysisKind};
@@ -294,7 +294,10 @@ fn limit_curve_section(
         "limit curve 1 + (V² + 128000)/625000",
         limit_curve.clone(),
     ))
-    .with(Series::line("DB 1993, n = 0.10, t = 3", db1993_curve.clone()))
+    .with(Series::line(
+        "DB 1993, n = 0.10, t = 3",
+        db1993_curve.clone(),
+    ))
     .with(Series::markers("declared speeds", declared.clone()));
     let svg = line_plot(&plot).map_err(|e| ExecError::solver(span, "limit curve figure", e))?;
     Ok(Section::new(format!("Limit curve: {id}"))

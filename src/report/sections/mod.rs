@@ -53,7 +53,11 @@ impl ScenarioView<'_> {
             ExecError::at(
                 self.sc.span,
                 "internal",
-                format!("scenario `{}`: stage {} has no output", self.sc.name, h.id()),
+                format!(
+                    "scenario `{}`: stage {} has no output",
+                    self.sc.name,
+                    h.id()
+                ),
                 "this is a bug in dvti's report assembly",
             )
         })
@@ -179,8 +183,7 @@ fn track_modes_part(v: &ScenarioView<'_>) -> Result<Vec<(StageId, Part)>, ExecEr
         } else {
             format!("{}_{k}", file_id(&t.name, 'd'))
         };
-        part.sections
-            .push(track_modes::section(&id, b, &[v.sc])?);
+        part.sections.push(track_modes::section(&id, b, &[v.sc])?);
         let mut data = to_json(b.as_ref());
         if let serde_json::Value::Object(m) = &mut data {
             m.insert("users".into(), to_json(&[&v.sc.name]));

@@ -54,5 +54,8 @@ pub fn wheel_load_csv(scenario: &str, r: &SimulationResult) -> (String, String) 
         out.push_str(&row.join(","));
         out.push('\n');
     }
-    (format!("{}_wheel_load.csv", super::file_id(scenario, 'd')), out)
+    (
+        format!("{}_wheel_load.csv", super::file_id(scenario, 'd')),
+        out,
+    )
 }

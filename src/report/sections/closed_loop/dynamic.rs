@@ -8,16 +8,17 @@
 //! Units in the tables: kN, Hz, mm; residuals are model − measured.
 
 use super::static_loop::named;
-use crate::exec::closed_loop::DynamicSeries;
 use super::tables::{evidence_table, interval_decimals, structure_table};
-use crate::report::sections::file_id;
+use crate::exec::closed_loop::DynamicSeries;
 use crate::exec::ExecError;
 use crate::format::{fixed, trimmed};
 use crate::report::plot::{line_plot, loglog_plot, Axis, LegendPosition, LinePlot, Series};
+use crate::report::sections::file_id;
 use crate::report::{Cell, Figure, Section, Table};
 use crate::syntax::Span;
+use dvti_loop::dynamic_dip::DipEstimate;
+use dvti_loop::dynamic_loop::FlatEstimate;
 use dvti_loop::structure::StructureReport;
-use dvti_loop::dynamic_loop::{DipEstimate, FlatEstimate};
 use dvti_loop::DynamicReport;
 use dvti_signal::{periodogram, Detrend};
 
@@ -176,8 +177,7 @@ fn summary_table(id: &str, r: &DynamicReport, duration: f64) -> Table {
 
 /// The fitted wheel flat with its depth interval.
 fn flat_table(id: &str, f: &FlatEstimate) -> Table {
-    let depth_decimals =
-        interval_decimals(f.depth_interval.0 * 1e3, f.depth_interval.1 * 1e3, 3);
+    let depth_decimals = interval_decimals(f.depth_interval.0 * 1e3, f.depth_interval.1 * 1e3, 3);
     let circumference = 2.0 * std::f64::consts::PI * f.flat.wheel_radius;
     Table::new(format!("{id}_flat"), "Fitted wheel flat")
         .column("quantity", None)
@@ -224,8 +224,7 @@ fn flat_table(id: &str, f: &FlatEstimate) -> Table {
 
 /// The fitted rail dip with its depth interval.
 fn dip_table(id: &str, d: &DipEstimate) -> Table {
-    let depth_decimals =
-        interval_decimals(d.depth_interval.0 * 1e3, d.depth_interval.1 * 1e3, 3);
+    let depth_decimals = interval_decimals(d.depth_interval.0 * 1e3, d.depth_interval.1 * 1e3, 3);
     let row = |q: &str, v: f64, dec: u8, unit: &str| {
         vec![
             Cell::text(q),

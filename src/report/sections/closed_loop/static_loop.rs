@@ -9,10 +9,10 @@
 //! ids start with a file-safe form of `id` followed by `_loop_`.
 
 use super::tables::*;
-use crate::report::sections::file_id;
 use crate::exec::ExecError;
 use crate::format::{fixed, trimmed};
 use crate::report::plot::{heat_map, line_plot, Axis, HeatMap, LinePlot, Series, SeriesStyle};
+use crate::report::sections::file_id;
 use crate::report::{Cell, Figure, Section, Table};
 use crate::syntax::Span;
 use dvti_loop::report::{ChosenEffect, ParamEstimate, WorstSeat};

@@ -7,11 +7,11 @@
 //! shorter than the moving window, too few samples for a spectrum) is left out and the section
 //! says why in a paragraph.
 
-use crate::exec::geometry::analysis::{erri_mm2, GeometryAnalysis, MOVING_SD_WINDOW};
-use crate::exec::geometry::{GeometryStatistics, MovingSd, SourceStep, SpectrumSummary};
 use crate::data::excitation::{
     write_excitation, ExcitationError, ExcitationFormat, ExcitationTable, LengthUnit,
 };
+use crate::exec::geometry::analysis::{erri_mm2, GeometryAnalysis, MOVING_SD_WINDOW};
+use crate::exec::geometry::{GeometryStatistics, MovingSd, SourceStep, SpectrumSummary};
 use crate::ir::Band;
 use crate::report::format::{fixed, significant};
 use crate::report::plot::{line_plot, loglog_plot, Axis, LegendPosition, LinePlot, Series};

@@ -31,9 +31,8 @@ pub fn part(
                 .push(calibration::uniform_section(&id, track, &out.track));
         }
         (TrackSource::StandIn(s), _) => {
-            part.sections.push(calibration::stand_in_section(
-                &id, track, s, track.span,
-            )?);
+            part.sections
+                .push(calibration::stand_in_section(&id, track, s, track.span)?);
             part.data.push((format!("{id}_stand_in"), to_json(s)));
         }
         (TrackSource::Calibrated(c), Some(m)) => {
