@@ -193,9 +193,13 @@ pub enum ClosedFormOutput {
     /// λ = V/f per speed (rows) and frequency (columns): (λ m, Table 42's printed value).
     Wavelength {
         /// (speed km/h, cells per frequency).
-        rows: Vec<(f64, Vec<(f64, Option<f64>)>)>,
+        rows: Vec<WavelengthRow>,
     },
 }
+
+/// One speed of the wavelength table: (speed km/h, (λ m, Table 42's printed value) per
+/// frequency).
+pub type WavelengthRow = (f64, Vec<(f64, Option<f64>)>);
 
 /// The closed-form stage of one `analysis` block.
 pub struct ClosedFormStage {

@@ -477,7 +477,7 @@ fn assemble(
         above_critical_speed: !out.warnings.is_empty(),
         contact_frequency_hz: out.contact_frequency_hz,
         max_step_s: out.max_step,
-        stats: run.stats.clone(),
+        stats: run.stats,
         deflections: deflections(out, &frame),
         accelerations: accelerations(out, &frame),
         position: signals.position,

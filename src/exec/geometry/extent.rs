@@ -103,7 +103,7 @@ fn cut(p: Grid, from_m: f64, to_m: f64) -> Option<Grid> {
     } else {
         0
     };
-    (samples >= 2).then(|| Grid {
+    (samples >= 2).then_some(Grid {
         start_m: p.start_m + i0 as f64 * p.step_m,
         step_m: p.step_m,
         samples,

@@ -341,7 +341,7 @@ fn min_length_section(id: &str, m: &ir::MinLength, rows: &[MinLengthRow]) -> Sec
 fn wavelength_section(
     id: &str,
     w: &ir::Wavelength,
-    rows: &[(f64, Vec<(f64, Option<f64>)>)],
+    rows: &[crate::exec::closed_form::WavelengthRow],
 ) -> Section {
     let mut t = Table::new(
         id,

@@ -64,6 +64,10 @@ impl ScenarioView<'_> {
     }
 }
 
+/// What a report entry writes from a scenario's view: each part with the stage it reports
+/// on.
+pub type Write = fn(&ScenarioView<'_>) -> Result<Vec<(StageId, Part)>, ExecError>;
+
 /// One report of a scenario: the reports that select it (empty: always on) and the function
 /// that writes it, part by part with the stage each part reports on.
 pub struct Entry {
@@ -72,7 +76,7 @@ pub struct Entry {
     /// The declared reports that select it.
     pub asked_by: &'static [Report],
     /// Writes it: (stage reported on, part).
-    pub write: fn(&ScenarioView<'_>) -> Result<Vec<(StageId, Part)>, ExecError>,
+    pub write: Write,
 }
 
 /// A scenario's reports, in the order they appear in the bundle.
