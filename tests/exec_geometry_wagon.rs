@@ -4,9 +4,10 @@
 //! with the band-limited truth; bad wagon files; the MBS excitation round trip.
 
 use dvti::data::DataErrorKind;
-use dvti::exec::geometry::{evaluate, evaluate_traced, excitation_export, SourceStep};
+use dvti::exec::geometry::{evaluate, evaluate_traced, SourceStep};
 use dvti::exec::{ExecError, StageCtx};
 use dvti::ir::{Band, Chord, DataFile, Geometry, GeometryKind};
+use dvti::report::sections::geometry::excitation_export;
 use dvti::solve::signal::{
     self as signal, band_limit, predicted_floor_error, synthesize, versine, Direction, ErriPsd,
     Level, Profile, ReconstructParams, SynthesisRequest, WavelengthBand,

@@ -5,10 +5,11 @@
 mod exec_static_support;
 
 use dvti::data::DataErrorKind;
-use dvti::exec::stiffness::{calibrated_track, run};
+use dvti::exec::stiffness::calibrated_track;
 use dvti::exec::{ExecError, StageCtx};
 use dvti::ir::Spacing;
 use exec_static_support as sup;
+use exec_static_support::run;
 use std::io::Write;
 
 /// A track calibrated (least squares) against a temporary file with `text`.

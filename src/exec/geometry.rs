@@ -1,6 +1,7 @@
 //! Geometry stage: evaluates a scenario's geometry source (`psd`, `wagon`, `excitation`,
-//! `scale_sd`, `sum`, `cut`, `ramp`) into an irregularity [`Profile`] on a fixed step, and
-//! builds its report section ([`report`]).
+//! `scale_sd`, `sum`, `cut`, `ramp`) into an irregularity [`Profile`] on a fixed step, with
+//! the statistics and spectrum its report shows ([`analysis`]). [`extent`] says, before
+//! anything runs, where the profile will lie (the run frame is planned from it).
 //!
 //! Every source records what it used in the [`StageCtx`]: the seed of a `psd`, the files read
 //! by `wagon` and `excitation`, and the solver settings (synthesis request, reconstruction
@@ -14,27 +15,128 @@
 //!
 //! [`DataError`]: crate::data::DataError
 
+pub mod analysis;
+mod combine;
+mod extent;
 pub(crate) mod files;
-mod provenance;
-pub mod report;
 
-use super::{check_finite, ExecError, StageCtx};
+use super::estimate::{self, Env, Estimate};
+use super::{check_finite, Exec, ExecError, StageCtx};
 use crate::data::wagon::WagonChannel;
-use crate::diag::Diagnostic;
+use crate::format::significant;
 use crate::ir::{Band, Geometry, GeometryKind, Spectrum};
-use crate::report::format::significant;
 use crate::syntax::Span;
 use dvti_signal::{
-    cut, ramp_in, resample_linear, scale_to_sd, sum_profiles, synthesize, Direction, ErriPsd,
-    Profile, ReconstructParams, ReconstructStats, SignalError, SynthesisMethod, SynthesisOptions,
-    SynthesisRequest, SynthesisStats, WavelengthBand,
+    cut, ramp_in, scale_to_sd, synthesize, Direction, ErriPsd, Profile, ReconstructParams,
+    ReconstructStats, SignalError, SynthesisMethod, SynthesisOptions, SynthesisRequest,
+    SynthesisStats, WavelengthBand,
 };
 use serde::Serialize;
 
-pub use report::{
-    excitation_export, report, sections, spectrum, statistics, statistics_table, GeometryReport,
-    GeometryStatistics, MovingSd, ReportOptions, SpectrumSummary,
+pub use analysis::{
+    analyse, spectrum, statistics, GeometryAnalysis, GeometryStatistics, MovingSd, SpectrumSummary,
 };
+use combine::{sum, sum_cut_warning};
+pub use extent::{extent, Grid};
+
+/// What a geometry stage produced.
+#[derive(Debug, Clone)]
+pub struct GeometryOutput {
+    /// The profile.
+    pub profile: std::sync::Arc<Profile>,
+    /// What every node of the expression did (children before parents).
+    pub steps: Vec<SourceStep>,
+    /// Statistics and spectrum over the source's band.
+    pub analysis: GeometryAnalysis,
+}
+
+/// The geometry stage: a geometry expression evaluated into a profile.
+pub struct GeometryStage {
+    /// The expression.
+    pub geometry: Geometry,
+    /// The scenario that declares it (for the label only).
+    pub scenario: String,
+    /// The data files it reads, with their hashes.
+    files: Vec<(String, String)>,
+}
+
+impl GeometryStage {
+    /// The stage of `g`, declared by scenario `scenario`.
+    pub fn new(g: &Geometry, scenario: &str) -> Self {
+        let mut files = Vec::new();
+        data_files(g, &mut files);
+        GeometryStage {
+            geometry: g.clone(),
+            scenario: scenario.to_string(),
+            files,
+        }
+    }
+}
+
+/// Every data file a geometry tree reads, in tree order.
+fn data_files(g: &Geometry, out: &mut Vec<(String, String)>) {
+    match &g.kind {
+        GeometryKind::Wagon { file, .. } | GeometryKind::Excitation { file } => {
+            out.push(crate::plan::data_file(file))
+        }
+        GeometryKind::Psd { .. } => {}
+        GeometryKind::ScaleSd { source, .. }
+        | GeometryKind::Cut { source, .. }
+        | GeometryKind::Ramp { source, .. } => data_files(source, out),
+        GeometryKind::Sum(parts) => parts.iter().for_each(|p| data_files(p, out)),
+    }
+}
+
+impl crate::plan::Stage<Exec> for GeometryStage {
+    type Output = GeometryOutput;
+
+    fn tag(&self) -> &'static str {
+        "geometry"
+    }
+
+    fn label(&self) -> String {
+        format!("geometry {}", self.scenario)
+    }
+
+    fn span(&self) -> Span {
+        self.geometry.span
+    }
+
+    fn inputs(&self) -> Vec<crate::plan::StageId> {
+        Vec::new()
+    }
+
+    fn key(&self, h: &mut crate::plan::StageHasher) {
+        h.value(&self.geometry);
+    }
+
+    fn files(&self) -> Vec<(String, String)> {
+        self.files.clone()
+    }
+
+    fn run(
+        &self,
+        _: &crate::plan::Outputs<'_>,
+        ctx: &mut StageCtx,
+    ) -> Result<GeometryOutput, ExecError> {
+        let (profile, steps) = evaluate_traced(&self.geometry, ctx)?;
+        let analysis = analyse(
+            &profile,
+            &band_of(&self.geometry),
+            direction_of(&self.geometry),
+            analysis::MOVING_SD_WINDOW,
+        );
+        Ok(GeometryOutput {
+            profile: std::sync::Arc::new(profile),
+            steps,
+            analysis,
+        })
+    }
+
+    fn estimate(&self, _: &Env) -> Estimate {
+        estimate::geometry(&self.label(), &self.geometry)
+    }
+}
 
 /// What one node of a geometry expression did, for the report's provenance table and the
 /// run's data files. Lengths in m.
@@ -222,7 +324,17 @@ fn eval(
             band,
             step,
             seed,
-        } => psd(spectrum, *length, band, *step, *seed, span, ctx, steps),
+        } => {
+            let source = PsdSource {
+                spectrum,
+                length: *length,
+                band,
+                step: *step,
+                seed: *seed,
+                span,
+            };
+            psd(&source, ctx, steps)
+        }
         GeometryKind::Wagon {
             file,
             channel,
@@ -298,17 +410,31 @@ fn eval(
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-fn psd(
-    spectrum: &Spectrum,
+/// A `psd(…)` source as declared: the spectrum, the record's length, band and step (m), its
+/// seed and where it is declared.
+struct PsdSource<'a> {
+    spectrum: &'a Spectrum,
     length: f64,
-    band: &Band,
+    band: &'a Band,
     step: f64,
     seed: u64,
     span: Span,
+}
+
+/// A realisation of a `psd(…)` source, scaled to the spectrum's target sd when it has one.
+fn psd(
+    source: &PsdSource<'_>,
     ctx: &mut StageCtx,
     steps: &mut Vec<SourceStep>,
 ) -> Result<Profile, ExecError> {
+    let &PsdSource {
+        spectrum,
+        length,
+        band,
+        step,
+        seed,
+        span,
+    } = source;
     let what = format!("geometry `psd` of `{}`", spectrum.name);
     for (name, v) in [
         ("a", spectrum.a),
@@ -370,95 +496,6 @@ fn psd(
         scaled_to,
     });
     finite(p, "psd", span)
-}
-
-/// Relative tolerance for two steps or grid offsets to count as equal.
-const GRID_TOL: f64 = 1e-9;
-
-/// Sum on a common grid. Sources on one grid are added directly; otherwise each is linearly
-/// resampled onto the finest step over the common overlap (the finest step, so no source is
-/// decimated and aliased). Returns the sum and whether resampling was needed.
-/// The warning for a sum whose sources reach beyond the stretch they all cover: the sum
-/// keeps only that stretch.
-fn sum_cut_warning(parts: &[Profile], sum: &Profile, g: &Geometry) -> Option<Diagnostic> {
-    let tol = 0.5 * sum.step_m;
-    let cut: Vec<String> = parts
-        .iter()
-        .enumerate()
-        .filter(|(_, p)| p.start_m < sum.start_m - tol || p.end_m() > sum.end_m() + tol)
-        .map(|(k, p)| {
-            format!(
-                "source {} covers {} … {} m",
-                k + 1,
-                significant(p.start_m, 6),
-                significant(p.end_m(), 6)
-            )
-        })
-        .collect();
-    if cut.is_empty() {
-        return None;
-    }
-    Some(
-        Diagnostic::warning(
-            "clamped",
-            format!(
-                "the sum keeps {} … {} m, the stretch every source covers ({}); the rest \
-                 is dropped",
-                significant(sum.start_m, 6),
-                significant(sum.end_m(), 6),
-                cut.join(", ")
-            ),
-        )
-        .with_label(g.span, "sources of different extent")
-        .with_help("cut the sources to a common stretch (`cut(source, from, to)`) to say so"),
-    )
-}
-
-fn sum(parts: &[Profile], span: Span) -> Result<(Profile, bool), ExecError> {
-    let Some(first) = parts.first() else {
-        return Err(ExecError::at(
-            span,
-            "empty_sum",
-            "a sum of no sources",
-            "list at least one source: `sum(sources = [a, b])`",
-        ));
-    };
-    let same_grid = parts.iter().all(|p| {
-        let off = (p.start_m - first.start_m) / first.step_m;
-        (p.step_m - first.step_m).abs() <= GRID_TOL * first.step_m
-            && (off - off.round()).abs() <= 1e-6
-    });
-    let start = parts.iter().map(|p| p.start_m).fold(f64::MIN, f64::max);
-    let end = parts.iter().map(|p| p.end_m()).fold(f64::MAX, f64::min);
-    if end <= start {
-        let ranges: Vec<String> = parts
-            .iter()
-            .map(|p| format!("{} … {} m", p.start_m, p.end_m()))
-            .collect();
-        return Err(ExecError::at(
-            span,
-            "no_overlap",
-            format!("the summed sources do not overlap: {}", ranges.join(", ")),
-            "a sum covers the stretch every source covers; cut or shift the sources so they overlap",
-        ));
-    }
-    if same_grid {
-        let refs: Vec<&Profile> = parts.iter().collect();
-        let p = sum_profiles(&refs).map_err(|e| signal_error(span, "geometry `sum`", e))?;
-        return Ok((p, false));
-    }
-    let step = parts.iter().map(|p| p.step_m).fold(f64::MAX, f64::min);
-    let count = ((end - start) / step + 1e-9).floor() as usize + 1;
-    let mut grids = Vec::with_capacity(parts.len());
-    for p in parts {
-        grids.push(
-            resample_linear(p, start, step, count)
-                .map_err(|e| signal_error(span, "geometry `sum` (resampling)", e))?,
-        );
-    }
-    let refs: Vec<&Profile> = grids.iter().collect();
-    let p = sum_profiles(&refs).map_err(|e| signal_error(span, "geometry `sum`", e))?;
-    Ok((p, true))
 }
 
 /// The ERRI direction whose guideline curves fit a geometry source: lateral for a
