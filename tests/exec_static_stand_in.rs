@@ -14,6 +14,7 @@ fn stand_in(sd_mm: f64, seed: u64, wheel_load: Option<f64>) -> Track {
     Track {
         name: format!("z_{seed}"),
         stiffness: Some(StiffnessSource {
+            reference: None,
             kind: StiffnessKind::StandIn {
                 sd: sd_mm * 1e-3,
                 mean: 1.05e-3,

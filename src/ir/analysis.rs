@@ -1,9 +1,124 @@
 //! Closed-form analyses a scenario can ask for (their formulas run in `exec`).
 
+use super::schema::ranges::{self as rg, r, LAYER_STIFFNESS, NONE};
+use super::schema::{FieldSpec, Limit, Range, Symbolic};
 use super::FieldSpans;
 use super::Rail;
 use crate::syntax::Span;
+use crate::units::Dim;
 use serde::Serialize;
+
+crate::symbols!(TrackQuality {
+    "very_good" => VeryGood,
+    "good" => Good,
+    "bad" => Bad,
+    "very_bad" => VeryBad,
+});
+
+crate::symbols!(TrainKind {
+    "passenger" => Passenger,
+    "freight" => Freight,
+});
+
+/// How to write the speeds of a closed form.
+const SPEEDS_EXAMPLE: &str = "[160 km/h, 250 km/h, 300 km/h]";
+
+crate::schema! {
+    /// Fields of `zimmermann` blocks (Table 1).
+    pub mod zimmermann_schema ["zimmermann"] "Zimmermann's closed form; `case` blocks take their defaults from the block." {
+        RAIL = FieldSpec::block("rail", "rail").example("r60e2").doc("the rail");
+        SPACING = FieldSpec::quantity("spacing", Dim::LENGTH, Limit::Positive).example("600 mm")
+            .doc("seat spacing").range(rg::SPACING);
+        WHEEL_LOAD = FieldSpec::quantity("wheel_load", Dim::FORCE, Limit::Positive).example("100 kN")
+            .doc("wheel load").range(rg::WHEEL_LOAD);
+        SLEEPER_AREA = FieldSpec::quantity("sleeper_area", Dim::AREA, Limit::Positive).example("546000 mm^2")
+            .optional("none").doc("sleeper bearing area (for the ballast pressure)")
+            .range(r(0.02, 4.0, "mm^2", 1e-6, "a B70 sleeper bears on 546 000 mm²"));
+        PAD_STIFFNESS = FieldSpec::quantity("pad_stiffness", Dim::STIFFNESS, Limit::Positive)
+            .example("40 kN/mm").optional("set in each case").doc("pad stiffness").range(LAYER_STIFFNESS);
+        BALLAST_STIFFNESS = FieldSpec::quantity("ballast_stiffness", Dim::STIFFNESS, Limit::Positive)
+            .example("125 kN/mm").optional("set in each case").doc("ballast stiffness").range(LAYER_STIFFNESS);
+    }
+}
+
+crate::schema! {
+    /// Fields of a `zimmermann` block's `case` blocks.
+    pub mod zimmermann_case_schema ["case"] "One row of a Zimmermann table." {
+        LABEL = FieldSpec::text("label").example("\"soft pad\"").optional("the case's name").doc("row label");
+        PAD_STIFFNESS = zimmermann_schema::PAD_STIFFNESS.optional("the block's");
+        BALLAST_STIFFNESS = zimmermann_schema::BALLAST_STIFFNESS.optional("the block's");
+    }
+}
+
+crate::schema! {
+    /// Fields of `db1993` blocks (Table 2).
+    pub mod db1993_schema ["db1993"] "The DB 1993 dynamic factor, one `case` block per row." {
+        T = FieldSpec::quantity("t", Dim::NONE, Limit::Positive).example("3").default_num(3.0, "3")
+            .doc("statistical safety factor t").range(r(NONE, 10.0, "", 1.0, "DB 1993 uses t = 1–3 (68.3–99.7 %)"));
+        TRAIN = FieldSpec::symbol("train", TrainKind::NAMES).default_symbol("passenger").doc("train type");
+        WHEEL_LOAD = FieldSpec::quantity("wheel_load", Dim::FORCE, Limit::Positive).example("105 kN")
+            .optional("none").doc("wheel load, for forces in the table").range(rg::WHEEL_LOAD);
+    }
+}
+
+/// Where the plausible track quality factors come from.
+const QUALITY: Range = r(
+    NONE,
+    10.0,
+    "",
+    1.0,
+    "DB 1993's track quality factors n are 0.1–0.3",
+);
+
+crate::schema! {
+    /// Fields of a `db1993` block's `case` blocks.
+    pub mod db1993_case_schema ["case"] "One row of a DB 1993 table." {
+        LABEL = FieldSpec::text("label").example("\"soft pad\"").optional("the case's name").doc("row label");
+        SPEED = FieldSpec::quantity("speed", Dim::SPEED, Limit::Positive).example("160 km/h")
+            .doc("speed").range(rg::SPEED);
+        QUALITY = FieldSpec::other("quality", "`very_good` | `good` | `bad` | `very_bad` | a factor n")
+            .example("very_good").doc("track quality");
+    }
+}
+
+/// A `db1993` case's quality written as the factor n (`quality = 0.10`).
+pub const DB1993_QUALITY_N: FieldSpec = FieldSpec::quantity("quality", Dim::NONE, Limit::Positive)
+    .example("0.10")
+    .range(QUALITY);
+
+crate::schema! {
+    /// Fields of `limit_curve` blocks (§6.4).
+    pub mod limit_curve_schema ["limit_curve"] "The §6.4 limit curve (straight track, 60–300 km/h)." {
+        WHEEL_LOAD = FieldSpec::quantity("wheel_load", Dim::FORCE, Limit::Positive).example("105 kN")
+            .optional("none").doc("wheel load").range(rg::WHEEL_LOAD);
+        SPEEDS = FieldSpec::quantity("speeds", Dim::SPEED, Limit::Positive).example(SPEEDS_EXAMPLE).list("160 km/h")
+            .doc("speeds of the rows").range(rg::SPEED);
+    }
+}
+
+crate::schema! {
+    /// Fields of `min_length` blocks (Table 6).
+    pub mod min_length_schema ["min_length"] "The minimum measured length per speed (Table 6)." {
+        CAR_BODY_FREQUENCY = FieldSpec::quantity("car_body_frequency", Dim::FREQUENCY, Limit::Positive)
+            .example("1 Hz").doc("car-body eigenfrequency")
+            .range(r(0.01, 100.0, "Hz", 1.0, "car bodies bounce and pitch at about 1 Hz"));
+        REPEATS = FieldSpec::count("repeats", 1).example("8").doc("repeats of the wavelength")
+            .counts(1, 1000, "Table 6 uses 8 repeats of the wavelength");
+        ROUND_DOWN_TO = FieldSpec::quantity("round_down_to", Dim::LENGTH, Limit::Positive).example("50 m")
+            .doc("rounding step").range(r(NONE, 10_000.0, "m", 1.0, "Table 6 rounds down to 50 m"));
+        SPEEDS = limit_curve_schema::SPEEDS;
+    }
+}
+
+crate::schema! {
+    /// Fields of `wavelength` blocks (Table 42).
+    pub mod wavelength_schema ["wavelength"] "Wavelengths λ = V/f excited at each speed (Table 42)." {
+        FREQUENCIES = FieldSpec::quantity("frequencies", Dim::FREQUENCY, Limit::Positive)
+            .example("[4.5 Hz, 20 Hz]").list("4.5 Hz").doc("frequencies")
+            .range(r(NONE, 100e3, "Hz", 1.0, "vehicle–track frequencies of interest end well below 100 kHz"));
+        SPEEDS = limit_curve_schema::SPEEDS;
+    }
+}
 
 /// One analysis block of a scenario.
 #[derive(Debug, Clone, PartialEq, Serialize)]

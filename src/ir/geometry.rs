@@ -1,9 +1,123 @@
 //! Vertical track geometry (irregularity) sources and spectra.
 
+use super::schema::ranges::{r, IRREGULARITY_SD, NONE};
+use super::schema::{FieldSpec, Limit, Range};
 use super::DataFile;
 use super::FieldSpans;
 use crate::syntax::Span;
+use crate::units::Dim;
 use serde::Serialize;
+
+crate::schema! {
+    /// Fields of `spectrum` blocks.
+    pub mod spectrum_schema ["spectrum"]
+        "The ORE B176 / ERRI form S(Ω) = A·Ωc²/((Ω² + Ωr²)(Ω² + Ωc²))." {
+        A = FieldSpec::quantity("a", Dim::SPECTRUM_CONSTANT, Limit::Positive).example("4.032e-7 m*rad")
+            .doc("A").range(r(NONE, 1e-2, "m*rad", 1.0, "ORE B176 gives A = 2.1e-7–1.1e-6 m·rad"));
+        OMEGA_C = FieldSpec::quantity("omega_c", Dim::WAVENUMBER, Limit::Positive).example("0.8246 rad/m")
+            .doc("Ωc").range(r(NONE, 100.0, "rad/m", 1.0, "ORE B176 gives Ωc = 0.8246 rad/m"));
+        OMEGA_R = FieldSpec::quantity("omega_r", Dim::WAVENUMBER, Limit::Positive).example("0.0206 rad/m")
+            .doc("Ωr").range(r(NONE, 100.0, "rad/m", 1.0, "ORE B176 gives Ωr = 0.0206 rad/m"));
+        SD = FieldSpec::quantity("sd", Dim::LENGTH, Limit::Positive).example("0.91 mm").optional("none")
+            .doc("stand-ins: every realisation is scaled to this sd over its band").range(IRREGULARITY_SD);
+    }
+}
+
+/// Plausible wavelengths of a band.
+const BAND_RANGE: Range = r(
+    0.01,
+    10_000.0,
+    "m",
+    1.0,
+    "track irregularity is analysed over 0.5–70 m wavelengths (EN 13848: 3–200 m)",
+);
+/// Plausible chord lengths.
+const CHORD: Range = r(
+    0.1,
+    100.0,
+    "m",
+    1.0,
+    "recording-wagon chords are a few metres (the dissertation: 2 m + 4 m)",
+);
+
+crate::schema! {
+    /// Arguments of `psd(…)`.
+    pub mod psd_schema ["psd"] "A sum-of-cosines realisation of an irregularity spectrum." {
+        SPECTRUM = FieldSpec::block("spectrum", "spectrum").example("erri_low_vertical").doc("the spectrum");
+        LENGTH = FieldSpec::quantity("length", Dim::LENGTH, Limit::Positive).example("500 m")
+            .doc("length of the realisation (at least the band's longest wavelength)");
+        BAND = FieldSpec::quantity("band", Dim::LENGTH, Limit::Positive).example("0.5 m .. 50 m")
+            .optional("0.5 m .. 50 m").doc("wavelength band, a range of lengths").range(BAND_RANGE);
+        STEP = FieldSpec::quantity("step", Dim::LENGTH, Limit::Positive).example("0.01 m")
+            .default_num(0.01, "0.01 m").doc("sample spacing (two samples per shortest wavelength)")
+            .range(r(1e-4, 10.0, "m", 1.0, "irregularity is sampled every 0.01–0.25 m"));
+        SEED = FieldSpec::count("seed", 0).example("2012").doc("seed of the random phases (required)");
+    }
+}
+
+crate::schema! {
+    /// Arguments of `wagon(…)`.
+    pub mod wagon_schema ["wagon"]
+        "A track-recording-wagon export (FORMATS.md §2), inverted from chord to absolute geometry." {
+        FILE = FieldSpec::text("file").example("\"obb11lr.csv\"").doc("the export");
+        CHANNEL = FieldSpec::text("channel").example("\"A1\"").optional("\"A1\"")
+            .doc("chord channel: \"A1\", \"A2\" (vertical) or \"Pfeilhöhe\" (lateral)");
+        CHORD = FieldSpec::other("chord", "`chord(behind, ahead)`").example("chord(behind = 2 m, ahead = 4 m)")
+            .doc("the measuring chord");
+        BAND = FieldSpec::quantity("band", Dim::LENGTH, Limit::Positive).example("0.5 m .. 50 m")
+            .optional("0.5 m .. 50 m").doc("wavelength band kept by the inversion").range(BAND_RANGE);
+    }
+}
+
+crate::schema! {
+    /// Arguments of `chord(…)`.
+    pub mod chord_schema ["chord"] "A chord measuring base." {
+        BEHIND = FieldSpec::quantity("behind", Dim::LENGTH, Limit::Positive).example("2 m")
+            .doc("distance to the rear chord end").range(CHORD);
+        AHEAD = FieldSpec::quantity("ahead", Dim::LENGTH, Limit::Positive).example("4 m")
+            .doc("distance to the front chord end").range(CHORD);
+    }
+}
+
+crate::schema! {
+    /// Arguments of `excitation(…)`.
+    pub mod excitation_schema ["excitation"] "An MBS excitation table (FORMATS.md §3)." {
+        FILE = FieldSpec::text("file").example("\"irregularity.txt\"").doc("the table");
+    }
+}
+
+crate::schema! {
+    /// Arguments of `scale_sd(…)`.
+    pub mod scale_sd_schema ["scale_sd"] "A geometry scaled to a standard deviation." {
+        SOURCE = FieldSpec::other("source", "geometry source").example("g2012").doc("the geometry");
+        SD = FieldSpec::quantity("sd", Dim::LENGTH, Limit::Positive).example("0.74 mm")
+            .doc("the standard deviation it is scaled to").range(IRREGULARITY_SD);
+    }
+}
+
+crate::schema! {
+    /// Arguments of `sum(…)` (also written `a + b`).
+    pub mod sum_schema ["sum"] "Geometry sources added together." {
+        SOURCES = FieldSpec::other("sources", "geometry sources").example("a, b").doc("the parts (positional)");
+    }
+}
+
+crate::schema! {
+    /// Arguments of `cut(…)`.
+    pub mod cut_schema ["cut"] "A section of a geometry." {
+        SOURCE = FieldSpec::other("source", "geometry source").example("g2012").doc("the geometry");
+        FROM = FieldSpec::quantity("from", Dim::LENGTH, Limit::NonNegative).example("100 m").doc("start");
+        TO = FieldSpec::quantity("to", Dim::LENGTH, Limit::Positive).example("600 m").doc("end (beyond `from`)");
+    }
+}
+
+crate::schema! {
+    /// Arguments of `ramp(…)`.
+    pub mod ramp_schema ["ramp"] "A geometry faded in with a cosine ramp." {
+        SOURCE = FieldSpec::other("source", "geometry source").example("g2012").doc("the geometry");
+        LENGTH = FieldSpec::quantity("length", Dim::LENGTH, Limit::Positive).example("20 m").doc("ramp length");
+    }
+}
 
 /// The ORE B176 / ERRI form S(Ω) = A·Ωc² / ((Ω² + Ωr²)(Ω² + Ωc²)), S in m²/(rad/m).
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -11,7 +11,9 @@
 mod analysis;
 mod closed_loop;
 mod geometry;
+pub mod printed;
 mod scenario;
+pub mod schema;
 mod spans;
 mod track;
 mod vehicle;

@@ -1,8 +1,11 @@
 //! Scenarios (one simulation or set of closed-form tables) and studies (X/Y/Z sweeps).
 
+use super::schema::ranges::{self as rg, r, NONE, WHEEL_DEFECT_DEPTH};
+use super::schema::{FieldSpec, Limit, Range, Symbolic};
 use super::FieldSpans;
 use super::{Analysis, Geometry, StiffnessSource, Track, Vehicle};
 use crate::syntax::Span;
+use crate::units::Dim;
 use serde::Serialize;
 
 /// Which of the dissertation's models a scenario runs.
@@ -51,29 +54,155 @@ pub enum Report {
     WheelLoadExport,
 }
 
+crate::symbols!(Model {
+    "static" => Static,
+    "rigid" => Rigid,
+    "quasi_static" => QuasiStatic,
+    "flexible" => Flexible,
+    "closed_form" => ClosedForm,
+});
+
+crate::symbols!(Report {
+    "wheel_load_statistics" => WheelLoadStatistics,
+    "wheel_load_plot" => WheelLoadPlot,
+    "esd" => Esd,
+    "frequency_distribution" => FrequencyDistribution,
+    "calibration" => Calibration,
+    "deflection_lines" => DeflectionLines,
+    "benkelman_statistics" => BenkelmanStatistics,
+    "track_modes" => TrackModes,
+    "vehicle_modes" => VehicleModes,
+    "geometry_psd" => GeometryPsd,
+    "dlf_table" => DlfTable,
+    "wheel_load_export" => WheelLoadExport,
+});
+
 impl Report {
     /// Every report with its name in the language.
-    pub const ALL: &'static [(&'static str, Report)] = &[
-        ("wheel_load_statistics", Report::WheelLoadStatistics),
-        ("wheel_load_plot", Report::WheelLoadPlot),
-        ("esd", Report::Esd),
-        ("frequency_distribution", Report::FrequencyDistribution),
-        ("calibration", Report::Calibration),
-        ("deflection_lines", Report::DeflectionLines),
-        ("benkelman_statistics", Report::BenkelmanStatistics),
-        ("track_modes", Report::TrackModes),
-        ("vehicle_modes", Report::VehicleModes),
-        ("geometry_psd", Report::GeometryPsd),
-        ("dlf_table", Report::DlfTable),
-        ("wheel_load_export", Report::WheelLoadExport),
-    ];
+    pub const ALL: &'static [(&'static str, Report)] = <Report as Symbolic>::ALL;
 
     /// The report's name in the language.
     pub fn name(self) -> &'static str {
-        Report::ALL
-            .iter()
-            .find(|(_, r)| *r == self)
-            .map_or("?", |(n, _)| n)
+        self.symbol()
+    }
+}
+
+/// Plausible lengths of a modelled line.
+const LINE: Range = r(
+    NONE,
+    1e6,
+    "km",
+    1e3,
+    "no line a scenario models is longer than 1000 km",
+);
+/// Plausible output sampling rates.
+const SAMPLING: Range = r(
+    1.0,
+    10e6,
+    "Hz",
+    1.0,
+    "outputs are sampled at 250 Hz–100 kHz (Table 37: 250–1000 Hz)",
+);
+
+crate::schema! {
+    /// Fields of `scenario` blocks (closed-form analysis blocks are nested besides these).
+    pub mod scenario_schema ["scenario"] "One simulation, or a set of closed-form tables." {
+        VEHICLE = FieldSpec::block("vehicle", "vehicle").example("locomotive_bobo").optional("none")
+            .doc("the vehicle (rigid, quasi_static, flexible)");
+        TRACK = FieldSpec::block("track", "track").example("section4_inside").optional("none")
+            .doc("the track (static, quasi_static, flexible)");
+        GEOMETRY = FieldSpec::other("geometry", "geometry source").example("g2012").optional("perfect track")
+            .doc("vertical irregularity");
+        SPEED = FieldSpec::quantity("speed", Dim::SPEED, Limit::Positive).example("160 km/h")
+            .optional("1 m/s for quasi_static").doc("running speed (rigid, flexible)").range(rg::SPEED);
+        WHEEL_LOAD = FieldSpec::quantity("wheel_load", Dim::FORCE, Limit::Positive).example("105 kN")
+            .optional("from the vehicle's masses").doc("static wheel load the results are normalised by")
+            .range(rg::WHEEL_LOAD);
+        MODEL = FieldSpec::symbol("model", Model::NAMES).example("flexible")
+            .optional("flexible with a vehicle, static with only a track, closed_form otherwise")
+            .doc("Model 1 (static), 2 (rigid), 3 (quasi_static), 4 (flexible), or closed_form");
+        TRACK_MODES = FieldSpec::count("track_modes", 1).default_count(150, "150")
+            .doc("track modes kept (§5.4)")
+            .counts(1, 20_000, "the dissertation keeps about 150 modes (§5.4); a track has one mode per seat");
+        MODAL_DAMPING = FieldSpec::quantity("modal_damping", Dim::NONE, Limit::Fraction).example("5 %")
+            .default_num(0.05, "5 %").doc("modal damping ratio of the track modes (§5.5.1)");
+        TIME_STEP = FieldSpec::quantity("time_step", Dim::TIME, Limit::Positive).example("0.05 ms")
+            .optional("solver chooses").doc("integrator time step")
+            .range(r(1e-9, 0.01, "ms", 1e-3, "the wheel–rail contact needs steps below about 0.1 ms; 10 ms cannot resolve any track dynamics"));
+        SIMULATION_FREQUENCY = FieldSpec::quantity("simulation_frequency", Dim::FREQUENCY, Limit::Positive)
+            .example("500 Hz").optional("none").doc("output sampling (Table 37)").range(SAMPLING);
+        FILTER_CUTOFF = FieldSpec::quantity("filter_cutoff", Dim::FREQUENCY, Limit::Positive).example("20 Hz")
+            .default_num(20.0, "20 Hz").doc("low-pass cut-off of the wheel load (EN 14363)")
+            .range(r(0.1, 100e3, "Hz", 1.0, "EN 14363 filters the wheel load at 20 Hz; vehicle–track dynamics end well below 100 kHz"));
+        FILTER_ORDER = FieldSpec::count("filter_order", 1).default_count(4, "4").doc("Butterworth order of that filter")
+            .counts(1, 24, "the Butterworth filter is stable up to order 24; EN 14363 filtering uses order 4");
+        TRACK_POSITION = FieldSpec::quantity("track_position", Dim::LENGTH, Limit::NonNegative).example("100 m")
+            .default_num(0.0, "0").doc("where the track's first seat lies along the geometry").range(LINE);
+        RUN_LENGTH = FieldSpec::quantity("run_length", Dim::LENGTH, Limit::Positive).example("500 m")
+            .optional("the geometry's or the track's length").doc("simulated running distance").range(LINE);
+        REPORTS = FieldSpec::symbol("reports", Report::NAMES).list("wheel_load_statistics").optional("none")
+            .doc("requested outputs (`wheel_load_export` writes every wheel's series as `exports/<scenario>_wheel_load.csv`)");
+        WHEEL_DEFECTS = FieldSpec::other("wheel_defects", "list of `flat(…)`")
+            .example("[flat(wheel = \"ws1.right\", depth = 0.6 mm)]").optional("none")
+            .doc("wheel flats rolling with their wheels");
+    }
+}
+
+crate::schema! {
+    /// Arguments of `flat(…)`.
+    pub mod flat_schema ["flat"] "A wheel flat of depth d and length √(8·R·d) on one wheel." {
+        WHEEL = FieldSpec::text("wheel").example("\"ws1.right\"").doc("the wheel (contact) name");
+        DEPTH = FieldSpec::quantity("depth", Dim::LENGTH, Limit::Positive).example("0.6 mm")
+            .doc("depth d").range(WHEEL_DEFECT_DEPTH);
+        START = FieldSpec::quantity("start", Dim::LENGTH, Limit::NonNegative).example("0.4 m")
+            .default_num(0.0, "0").doc("rolling distance to the flat's first contact");
+    }
+}
+
+crate::schema! {
+    /// Fields of `study` blocks.
+    pub mod study_schema ["study"] "A sweep over speed (X), geometry (Y) and stiffness (Z), as in Table 37." {
+        BASE = FieldSpec::block("base", "scenario").example("model4_2012").doc("the scenario every run starts from");
+        X = FieldSpec::block("x", "x").example("{ … }").doc("speed levels");
+        Y = FieldSpec::block("y", "y").example("{ … }").optional("no geometry levels").doc("geometry levels");
+        Z = FieldSpec::block("z", "z").example("{ … }").optional("no stiffness levels").doc("stiffness levels");
+        RUNS = FieldSpec::other("runs", "list of `\"XYZ\"` codes and `grid(…)`").example("[\"611\", \"522\"]")
+            .doc("the runs, duplicates dropped");
+        REPORTS = scenario_schema::REPORTS.doc("requested study outputs");
+    }
+}
+
+crate::schema! {
+    /// Fields of a study's `x` block.
+    pub mod study_x_schema ["x"] "Speed levels (X = 1, 2, …)." {
+        SPEED = FieldSpec::quantity("speed", Dim::SPEED, Limit::Positive)
+            .example("[80 km/h, 120 km/h, 160 km/h]").list("160 km/h").doc("speeds").range(rg::SPEED);
+        SIMULATION_FREQUENCY = scenario_schema::SIMULATION_FREQUENCY.list("500 Hz")
+            .doc("output sampling, one per speed");
+    }
+}
+
+crate::schema! {
+    /// Fields of a study's `y` block.
+    pub mod study_y_schema ["y"] "Geometry levels (Y = 1, 2, …; 0 = perfect track)." {
+        GEOMETRY = FieldSpec::other("geometry", "list of geometry sources").example("[g1, g2]").doc("geometries");
+    }
+}
+
+crate::schema! {
+    /// Fields of a study's `z` block.
+    pub mod study_z_schema ["z"] "Stiffness levels (Z = 1, 2, …; 0 = uniform track)." {
+        STIFFNESS = FieldSpec::other("stiffness", "list of stiffness sources").example("[me1, me3]")
+            .doc("stiffness sources");
+    }
+}
+
+crate::schema! {
+    /// Arguments of `grid(…)`.
+    pub mod grid_schema ["grid"] "Every combination of X, Y and Z indices." {
+        X = FieldSpec::other("x", "level indices").example("1 .. 7").doc("speed levels");
+        Y = FieldSpec::other("y", "level indices").example("0 .. 6").doc("geometry levels");
+        Z = FieldSpec::other("z", "level indices").example("0").doc("stiffness levels");
     }
 }
 

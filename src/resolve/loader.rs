@@ -18,6 +18,7 @@ pub(crate) const EMBEDDED_STDLIB: &[(&str, &str)] = &[
     ("rails", include_str!("../../stdlib/rails.dvti")),
     ("sleepers", include_str!("../../stdlib/sleepers.dvti")),
     ("spectra", include_str!("../../stdlib/spectra.dvti")),
+    ("thesis", include_str!("../../stdlib/thesis.dvti")),
     ("vehicles", include_str!("../../stdlib/vehicles.dvti")),
 ];
 

@@ -174,6 +174,9 @@ fn resolve_module(
                         Some(Returns::Calibration) => {
                             let _ = typing::calibration(&mut cx, &v);
                         }
+                        Some(Returns::Printed) => {
+                            let _ = typing::printed(&mut cx, &v, &l.name.name);
+                        }
                         _ => {}
                     }
                 }

@@ -81,9 +81,21 @@ pub fn ballasted() -> Track {
     }
 }
 
-/// A Benkelman source for a file path.
+/// The printed values scenarios/sections.dvti declares for the dissertation's data files
+/// (`reference = thesis.<file stem>`); none for any other file.
+fn declared_reference(path: &str) -> Option<dvti::ir::printed::PrintedReference> {
+    let stem = std::path::Path::new(path).file_stem()?.to_str()?;
+    dvti::ir::printed::set(stem).map(|set| dvti::ir::printed::PrintedReference {
+        set,
+        span: Span::default(),
+    })
+}
+
+/// A Benkelman source for a file path, compared with the printed values a scenario declares
+/// for it.
 pub fn benkelman(path: &str, wheel_load: Option<f64>) -> StiffnessSource {
     StiffnessSource {
+        reference: declared_reference(path),
         kind: StiffnessKind::Benkelman {
             file: DataFile {
                 written: path.into(),

@@ -14,7 +14,7 @@ use dvti_fem::FemError;
 /// A read and validated deflection-line file.
 #[derive(Debug)]
 pub struct Measured {
-    /// The file's name (last path component), for captions and reference matching.
+    /// The file's name (last path component), for captions.
     pub name: String,
     /// The file as read.
     pub file: BenkelmanData,
@@ -29,6 +29,15 @@ pub struct Measured {
 }
 
 impl Measured {
+    /// The printed values the measurement declares it is compared with.
+    pub fn reference(&self) -> Option<&'static crate::ir::printed::PrintedSet> {
+        self.track
+            .stiffness
+            .as_ref()
+            .and_then(|s| s.reference)
+            .map(|r| r.set)
+    }
+
     /// A diagnostic at the file row of deflection point `point`.
     pub fn row_error(&self, point: usize, message: &str, help: Option<String>) -> DataError {
         row_error(&self.file, &self.rows, point, message, help)

@@ -2,7 +2,7 @@
 //! deflection), with the section-4 mat / no-mat split when the data show the stiffness change.
 
 use super::benkelman::Measured;
-use super::reference::{self, Population, Table17Row};
+use super::reference::{Population, Table17Row};
 use crate::exec::ExecError;
 use crate::report::{Cell, Section, Table};
 use dvti_fem::benkelman::{section4, table17_stats, DeflectionData, SeatFilter, Table17Stats};
@@ -115,24 +115,25 @@ pub fn table17_section(id: &str, m: &Measured) -> Result<Section, ExecError> {
             continue;
         };
         let load = Some(q);
+        let printed = m.reference();
         let mut pops = vec![Population17 {
             label: "all seats".into(),
             seats: format!("{}–{}", data.first_seat, data.last_seat),
             stats: all,
-            printed: reference::table17(&m.name, load, Population::All),
+            printed: printed.and_then(|r| r.table17(load, Population::All)),
         }];
         if let Some((mat, no_mat, transition, mat_seats, no_mat_seats)) = split(&data) {
             pops.push(Population17 {
                 label: "without sub-ballast mat".into(),
                 seats: no_mat_seats.clone(),
                 stats: no_mat,
-                printed: reference::table17(&m.name, load, Population::NoMat),
+                printed: printed.and_then(|r| r.table17(load, Population::NoMat)),
             });
             pops.push(Population17 {
                 label: "with sub-ballast mat".into(),
                 seats: mat_seats.clone(),
                 stats: mat,
-                printed: reference::table17(&m.name, load, Population::Mat),
+                printed: printed.and_then(|r| r.table17(load, Population::Mat)),
             });
             let t: Vec<String> = transition.iter().map(i64::to_string).collect();
             section = section.paragraph(format!(
@@ -181,11 +182,18 @@ pub fn table17_section(id: &str, m: &Measured) -> Result<Section, ExecError> {
             }
         }
     }
-    Ok(section
-        .paragraph(
-            "Maximum deflection = the offset-0 reading of each loaded seat; sd is the sample sd \
-             (n − 1), CV = sd/mean. Printed values: dissertation Table 17, shown for its files \
-             at its wheel loads.",
+    let section = section.paragraph(
+        "Maximum deflection = the offset-0 reading of each loaded seat; sd is the sample sd \
+         (n − 1), CV = sd/mean. Printed values: dissertation Table 17, shown for its files \
+         at its wheel loads.",
+    );
+    let section = if m.reference().is_none() {
+        section.paragraph(
+            "This measurement declares no printed values to compare with (`reference = \
+             thesis.…` in its `benkelman(…)`), so none are shown.",
         )
-        .table(t))
+    } else {
+        section
+    };
+    Ok(section.table(t))
 }

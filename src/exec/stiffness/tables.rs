@@ -2,7 +2,7 @@
 //! least squares) and error tables in the layout of Tables 27 and 31, with the dissertation's
 //! printed values beside ours for its own data set (section 4, inside rail, 85 kN).
 
-use super::reference::{self, CALIBRATION_FILE, LEFT_RAIL_FILE};
+use super::reference;
 use super::report::CalibrationReport;
 use crate::report::{Cell, Table};
 use dvti_fem::calibrate::dissertation::SeatOffsetTable;
@@ -33,15 +33,13 @@ pub fn history_tables(r: &CalibrationReport) -> Vec<Table> {
         }
         return vec![t];
     };
-    let (name, load) = (&r.measured.name, r.measured.wheel_load());
-    let printed: Option<(&[usize], &str)> = if reference::is_data_set(name, load, CALIBRATION_FILE)
-    {
-        Some((&reference::TABLE30_RIGHT, "right rail"))
-    } else if reference::is_data_set(name, load, LEFT_RAIL_FILE) {
-        Some((&reference::TABLE30_LEFT, "left rail"))
-    } else {
-        None
-    };
+    let load = r.measured.wheel_load();
+    let printed: Option<(&[usize], &str)> = r
+        .measured
+        .reference()
+        .filter(|p| p.at_load(load))
+        .and_then(|p| p.table30.as_ref())
+        .map(|t| (&t.changes[..], t.rail));
     let caption = match printed {
         Some((_, rail)) => format!("Number of differences > 0.01 mm between iterations (layout of Table 30; printed: {rail})"),
         None => "Number of differences > 0.01 mm between iterations (layout of Table 30)".into(),
@@ -173,7 +171,11 @@ pub fn error_tables(r: &CalibrationReport) -> Vec<Table> {
     let a = c.spacing;
     let maxima = r.measured.data.max_deflections();
     let measured_max = |seat: i64| maxima.iter().find(|(s, _)| *s == seat).map(|(_, d)| *d);
-    let own = reference::is_data_set(&r.measured.name, r.measured.wheel_load(), CALIBRATION_FILE);
+    let load = r.measured.wheel_load();
+    let own = r
+        .measured
+        .reference()
+        .is_some_and(|p| p.calibration_case && p.at_load(load));
     let mut out = Vec::new();
     let final_rows = match &c.dissertation {
         Some(det) => {

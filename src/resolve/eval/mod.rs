@@ -334,7 +334,7 @@ impl<'a> Evaluator<'a> {
             return Value::new(VKind::Num(q), id.span);
         }
         if let Some(b) = builtin(name) {
-            if b.params.iter().all(|p| !p.required) {
+            if b.params.iter().all(|p| !p.required()) {
                 let call = Call {
                     func: b.name,
                     args: Vec::new(),

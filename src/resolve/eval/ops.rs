@@ -226,7 +226,7 @@ impl Evaluator<'_> {
                 }
             }
         } else {
-            let free: Vec<&builtins::Param> = b
+            let free: Vec<&crate::ir::schema::FieldSpec> = b
                 .params
                 .iter()
                 .filter(|p| !bound.iter().any(|(k, _)| k == p.name))
@@ -253,7 +253,7 @@ impl Evaluator<'_> {
                 bound.push((p.name.to_string(), v));
             }
         }
-        for p in b.params.iter().filter(|p| p.required) {
+        for p in b.params.iter().filter(|p| p.required()) {
             if !bound.iter().any(|(k, _)| k == p.name) && ok {
                 let help = if b.name == "psd" && p.name == "seed" {
                     "add `seed = 2012` (any whole number): the random phases come from it, so the \
@@ -321,7 +321,7 @@ pub(crate) fn call_example(b: &builtins::Builtin) -> String {
     let args: Vec<String> = b
         .params
         .iter()
-        .filter(|p| p.required)
+        .filter(|p| p.required())
         .map(|p| {
             if b.variadic {
                 p.example.to_string()

@@ -1,14 +1,18 @@
 //! Closed-form analysis blocks inside a scenario.
 
-use super::{count, decl_span, num, num_list, record, string, symbol, Cx, Fields, Limit};
+use super::{choice, decl_span, record, spec_num, string, Cx, Fields};
 use crate::diag::Diagnostic;
+use crate::ir::schema::FieldSpec;
+use crate::ir::{
+    db1993_case_schema as dc, db1993_schema as db, limit_curve_schema as lcs,
+    min_length_schema as ml, wavelength_schema as wl, zimmermann_case_schema as zc,
+    zimmermann_schema as zs, DB1993_QUALITY_N,
+};
 use crate::ir::{
     Analysis, AnalysisKind, Db1993, Db1993Case, FieldSpans, LimitCurve, MinLength, TrackQuality,
-    TrainKind, Wavelength, Zimmermann, ZimmermannCase,
+    Wavelength, Zimmermann, ZimmermannCase,
 };
-use crate::resolve::builtins::{QUALITIES, TRAINS};
 use crate::resolve::value::{Record, VKind};
-use crate::units::Dim;
 
 /// Kinds of analysis block.
 pub(crate) const ANALYSES: &[&str] = &[
@@ -30,10 +34,10 @@ fn cases(rec: &Record) -> Vec<&Record> {
         .collect()
 }
 
-fn label(cx: &mut Cx<'_>, f: &mut Fields<'_>, rec: &Record) -> Option<String> {
-    match f.opt("label") {
+fn label(cx: &mut Cx<'_>, f: &mut Fields<'_>, rec: &Record, spec: &FieldSpec) -> Option<String> {
+    match f.value(cx, spec) {
         None => Some(rec.name.clone().unwrap_or_else(|| rec.kind.clone())),
-        Some(v) => string(cx, v, "label", "\"soft pad\"").map(str::to_string),
+        Some(v) => string(cx, v, spec.name, spec.example).map(str::to_string),
     }
 }
 
@@ -51,34 +55,16 @@ fn finish_with_cases(cx: &mut Cx<'_>, f: Fields<'_>) -> FieldSpans {
 }
 
 fn zimmermann(cx: &mut Cx<'_>, rec: &Record) -> Option<(Zimmermann, FieldSpans)> {
-    let mut f = Fields::new(rec);
+    let mut f = Fields::of(rec, &zs::BLOCK);
     let rail = f
-        .req(cx, "rail", "r60e2")
+        .value(cx, &zs::RAIL)
         .and_then(|v| record(cx, v, "rail", "rail"))
         .and_then(|r| super::rail(cx, r));
-    let a = f.req_num(cx, "spacing", Dim::LENGTH, Limit::Positive, "600 mm");
-    let q = f.req_num(cx, "wheel_load", Dim::FORCE, Limit::Positive, "100 kN");
-    let area = f.opt_num(
-        cx,
-        "sleeper_area",
-        Dim::AREA,
-        Limit::Positive,
-        "546000 mm^2",
-    );
-    let pad0 = f.opt_num(
-        cx,
-        "pad_stiffness",
-        Dim::STIFFNESS,
-        Limit::Positive,
-        "40 kN/mm",
-    );
-    let bal0 = f.opt_num(
-        cx,
-        "ballast_stiffness",
-        Dim::STIFFNESS,
-        Limit::Positive,
-        "125 kN/mm",
-    );
+    let a = f.quantity(cx, &zs::SPACING);
+    let q = f.quantity(cx, &zs::WHEEL_LOAD);
+    let area = f.quantity_opt(cx, &zs::SLEEPER_AREA);
+    let pad0 = f.quantity_opt(cx, &zs::PAD_STIFFNESS);
+    let bal0 = f.quantity_opt(cx, &zs::BALLAST_STIFFNESS);
     let (pad0, bal0) = (pad0?, bal0?);
     let mut out = Vec::new();
     let mut ok = true;
@@ -86,31 +72,19 @@ fn zimmermann(cx: &mut Cx<'_>, rec: &Record) -> Option<(Zimmermann, FieldSpans)>
     let case_recs: Vec<&Record> = if list.is_empty() { vec![rec] } else { list };
     for c in case_recs {
         let own = !std::ptr::eq(c, rec);
-        let mut cf = Fields::new(c);
+        let mut cf = Fields::of(c, &zc::BLOCK);
         let lbl = if own {
-            label(cx, &mut cf, c)
+            label(cx, &mut cf, c, &zc::LABEL)
         } else {
             Some(rec.name.clone().unwrap_or_else(|| "zimmermann".into()))
         };
         let pad = if own {
-            cf.opt_num(
-                cx,
-                "pad_stiffness",
-                Dim::STIFFNESS,
-                Limit::Positive,
-                "40 kN/mm",
-            )
+            cf.quantity_opt(cx, &zc::PAD_STIFFNESS)
         } else {
             Some(None)
         };
         let bal = if own {
-            cf.opt_num(
-                cx,
-                "ballast_stiffness",
-                Dim::STIFFNESS,
-                Limit::Positive,
-                "125 kN/mm",
-            )
+            cf.quantity_opt(cx, &zc::BALLAST_STIFFNESS)
         } else {
             Some(None)
         };
@@ -169,31 +143,20 @@ fn zimmermann(cx: &mut Cx<'_>, rec: &Record) -> Option<(Zimmermann, FieldSpans)>
 }
 
 fn db1993(cx: &mut Cx<'_>, rec: &Record) -> Option<(Db1993, FieldSpans)> {
-    let mut f = Fields::new(rec);
-    let t = f.num_or(cx, "t", Dim::NONE, Limit::Positive, "3", 3.0);
-    let train = f.symbol_or(cx, "train", TRAINS, "passenger");
-    let q = f.opt_num(cx, "wheel_load", Dim::FORCE, Limit::Positive, "105 kN");
+    let mut f = Fields::of(rec, &db::BLOCK);
+    let t = f.quantity(cx, &db::T);
+    let train = f.choice(cx, &db::TRAIN);
+    let q = f.quantity_opt(cx, &db::WHEEL_LOAD);
     let mut out = Vec::new();
     let mut ok = true;
     for c in cases(rec) {
-        let mut cf = Fields::new(c);
-        let lbl = label(cx, &mut cf, c);
-        let v = cf.req_num(cx, "speed", Dim::SPEED, Limit::Positive, "160 km/h");
-        let quality =
-            cf.req(cx, "quality", "very_good")
-                .and_then(|qv| match &qv.kind {
-                    VKind::Num(_) => num(cx, qv, Dim::NONE, Limit::Positive, "quality", "0.10")
-                        .map(|n| (n, None)),
-                    _ => symbol(cx, qv, "quality", QUALITIES).map(|s| {
-                        let tq = match s {
-                            "very_good" => TrackQuality::VeryGood,
-                            "good" => TrackQuality::Good,
-                            "bad" => TrackQuality::Bad,
-                            _ => TrackQuality::VeryBad,
-                        };
-                        (tq.n(), Some(tq))
-                    }),
-                });
+        let mut cf = Fields::of(c, &dc::BLOCK);
+        let lbl = label(cx, &mut cf, c, &dc::LABEL);
+        let v = cf.quantity(cx, &dc::SPEED);
+        let quality = cf.value(cx, &dc::QUALITY).and_then(|qv| match &qv.kind {
+            VKind::Num(_) => spec_num(cx, qv, &DB1993_QUALITY_N).map(|n| (n, None)),
+            _ => choice::<TrackQuality>(cx, qv, dc::QUALITY.name).map(|tq| (tq.n(), Some(tq))),
+        });
         let field_spans = cf.finish(cx);
         match (lbl, v, quality) {
             (Some(label), Some(speed), Some((n, quality))) => out.push(Db1993Case {
@@ -224,20 +187,11 @@ fn db1993(cx: &mut Cx<'_>, rec: &Record) -> Option<(Db1993, FieldSpans)> {
     }
     let d = Db1993 {
         t: t?,
-        train: if train? == "freight" {
-            TrainKind::Freight
-        } else {
-            TrainKind::Passenger
-        },
+        train: train?,
         wheel_load: q?,
         cases: out,
     };
     Some((d, spans))
-}
-
-fn speeds(cx: &mut Cx<'_>, f: &mut Fields<'_>) -> Option<Vec<f64>> {
-    f.req(cx, "speeds", "[160 km/h, 250 km/h, 300 km/h]")
-        .and_then(|v| num_list(cx, v, Dim::SPEED, Limit::Positive, "speeds", "160 km/h"))
 }
 
 /// One analysis block (`kind` is one of [`ANALYSES`]).
@@ -252,9 +206,9 @@ pub(crate) fn analysis(cx: &mut Cx<'_>, rec: &Record) -> Option<Analysis> {
             (AnalysisKind::Db1993(d), spans)
         }
         "limit_curve" => {
-            let mut f = Fields::new(rec);
-            let q = f.opt_num(cx, "wheel_load", Dim::FORCE, Limit::Positive, "105 kN");
-            let v = speeds(cx, &mut f);
+            let mut f = Fields::of(rec, &lcs::BLOCK);
+            let q = f.quantity_opt(cx, &lcs::WHEEL_LOAD);
+            let v = f.quantities(cx, &lcs::SPEEDS);
             let spans = f.finish(cx);
             let v = v?;
             // §6.4: the curve is stated for straight track, 60 ≤ V ≤ 300 km/h.
@@ -283,19 +237,11 @@ pub(crate) fn analysis(cx: &mut Cx<'_>, rec: &Record) -> Option<Analysis> {
             (AnalysisKind::LimitCurve(l), spans)
         }
         "min_length" => {
-            let mut f = Fields::new(rec);
-            let fr = f.req_num(
-                cx,
-                "car_body_frequency",
-                Dim::FREQUENCY,
-                Limit::Positive,
-                "1 Hz",
-            );
-            let n = f
-                .req(cx, "repeats", "8")
-                .and_then(|v| count(cx, v, 1, "repeats"));
-            let r = f.req_num(cx, "round_down_to", Dim::LENGTH, Limit::Positive, "50 m");
-            let v = speeds(cx, &mut f);
+            let mut f = Fields::of(rec, &ml::BLOCK);
+            let fr = f.quantity(cx, &ml::CAR_BODY_FREQUENCY);
+            let n = f.whole(cx, &ml::REPEATS);
+            let r = f.quantity(cx, &ml::ROUND_DOWN_TO);
+            let v = f.quantities(cx, &ml::SPEEDS);
             let spans = f.finish(cx);
             let m = MinLength {
                 car_body_frequency: fr?,
@@ -306,18 +252,9 @@ pub(crate) fn analysis(cx: &mut Cx<'_>, rec: &Record) -> Option<Analysis> {
             (AnalysisKind::MinLength(m), spans)
         }
         _ => {
-            let mut f = Fields::new(rec);
-            let fr = f.req(cx, "frequencies", "[4.5 Hz, 20 Hz]").and_then(|v| {
-                num_list(
-                    cx,
-                    v,
-                    Dim::FREQUENCY,
-                    Limit::Positive,
-                    "frequencies",
-                    "4.5 Hz",
-                )
-            });
-            let v = speeds(cx, &mut f);
+            let mut f = Fields::of(rec, &wl::BLOCK);
+            let fr = f.quantities(cx, &wl::FREQUENCIES);
+            let v = f.quantities(cx, &wl::SPEEDS);
             let spans = f.finish(cx);
             let w = Wavelength {
                 frequencies: fr?,

@@ -1,37 +1,23 @@
 //! Geometry sources (`psd`, `wagon`, `excitation`, `scale_sd`, `sum`, `cut`, `ramp`) and
 //! `spectrum` blocks.
 
-use super::{data_file, decl_span, list, record, seed, string, Cx, Fields, Limit};
+use super::{data_file, decl_span, list, record, spec_num, string, Cx, Fields};
 use crate::diag::Diagnostic;
+use crate::ir::schema::FieldSpec;
+use crate::ir::{
+    chord_schema as ch, cut_schema, excitation_schema, psd_schema as ps, ramp_schema,
+    scale_sd_schema, spectrum_schema as sp, sum_schema, wagon_schema as wg,
+};
 use crate::ir::{Band, Chord, FieldSpans, Geometry, GeometryKind, Spectrum};
 use crate::resolve::value::{Call, Record, VKind, Value};
-use crate::units::Dim;
 
 /// A `spectrum` block (ORE B176 / ERRI form).
 pub(crate) fn spectrum(cx: &mut Cx<'_>, rec: &Record) -> Option<Spectrum> {
-    let mut f = Fields::new(rec);
-    let a = f.req_num(
-        cx,
-        "a",
-        Dim::SPECTRUM_CONSTANT,
-        Limit::Positive,
-        "4.032e-7 m*rad",
-    );
-    let wc = f.req_num(
-        cx,
-        "omega_c",
-        Dim::WAVENUMBER,
-        Limit::Positive,
-        "0.8246 rad/m",
-    );
-    let wr = f.req_num(
-        cx,
-        "omega_r",
-        Dim::WAVENUMBER,
-        Limit::Positive,
-        "0.0206 rad/m",
-    );
-    let sd = f.opt_num(cx, "sd", Dim::LENGTH, Limit::Positive, "0.91 mm");
+    let mut f = Fields::of(rec, &sp::BLOCK);
+    let a = f.quantity(cx, &sp::A);
+    let wc = f.quantity(cx, &sp::OMEGA_C);
+    let wr = f.quantity(cx, &sp::OMEGA_R);
+    let sd = f.quantity_opt(cx, &sp::SD);
     let field_spans = f.finish(cx);
     Some(Spectrum {
         name: rec.name.clone().unwrap_or_default(),
@@ -45,7 +31,7 @@ pub(crate) fn spectrum(cx: &mut Cx<'_>, rec: &Record) -> Option<Spectrum> {
 }
 
 /// A wavelength band written as a range of lengths, `0.5 m .. 50 m`.
-fn band(cx: &mut Cx<'_>, v: &Value) -> Option<Band> {
+fn band(cx: &mut Cx<'_>, v: &Value, spec: &FieldSpec) -> Option<Band> {
     match &v.kind {
         VKind::Range { start, end, step } => {
             if let Some(st) = step {
@@ -56,22 +42,8 @@ fn band(cx: &mut Cx<'_>, v: &Value) -> Option<Band> {
                 );
                 return None;
             }
-            let lo = super::num(
-                cx,
-                start,
-                Dim::LENGTH,
-                Limit::Positive,
-                "band",
-                "0.5 m .. 50 m",
-            );
-            let hi = super::num(
-                cx,
-                end,
-                Dim::LENGTH,
-                Limit::Positive,
-                "band",
-                "0.5 m .. 50 m",
-            );
+            let lo = spec_num(cx, start, spec);
+            let hi = spec_num(cx, end, spec);
             let (lo, hi) = (lo?, hi?);
             if lo >= hi {
                 cx.err(
@@ -125,8 +97,8 @@ fn chord(cx: &mut Cx<'_>, v: &Value) -> Option<(Chord, FieldSpans)> {
     };
     let rec = c.as_record();
     let mut f = Fields::new(&rec);
-    let b = f.req_num(cx, "behind", Dim::LENGTH, Limit::Positive, "2 m");
-    let a = f.req_num(cx, "ahead", Dim::LENGTH, Limit::Positive, "4 m");
+    let b = f.quantity(cx, &ch::BEHIND);
+    let a = f.quantity(cx, &ch::AHEAD);
     let ch = Chord {
         behind: b?,
         ahead: a?,
@@ -179,29 +151,27 @@ pub(crate) fn geometry(cx: &mut Cx<'_>, v: &Value, what: &str) -> Option<Geometr
 fn geometry_kind(cx: &mut Cx<'_>, c: &Call) -> Option<(GeometryKind, FieldSpans)> {
     let rec = c.as_record();
     let mut f = Fields::new(&rec);
-    let sub = |cx: &mut Cx<'_>, f: &mut Fields<'_>| {
-        let g = f
-            .req(cx, "source", "g2012")
-            .and_then(|v| geometry(cx, v, "source"))?;
+    let sub = |cx: &mut Cx<'_>, f: &mut Fields<'_>, spec: &FieldSpec| {
+        let g = f.value(cx, spec).and_then(|v| geometry(cx, v, "source"))?;
         f.nest("source", &g.field_spans);
         Some(Box::new(g))
     };
     let kind = match c.func {
         "psd" => {
             let sp = f
-                .req(cx, "spectrum", "erri_low_vertical")
+                .value(cx, &ps::SPECTRUM)
                 .and_then(|v| record(cx, v, "spectrum", "spectrum"))
                 .and_then(|r| spectrum(cx, r));
             if let Some(sp) = &sp {
                 f.nest("spectrum", &sp.field_spans);
             }
-            let length = f.req_num(cx, "length", Dim::LENGTH, Limit::Positive, "500 m");
-            let b = match f.opt("band") {
+            let length = f.quantity(cx, &ps::LENGTH);
+            let b = match f.value(cx, &ps::BAND) {
                 None => Some(Band::default()),
-                Some(v) => band(cx, v),
+                Some(v) => band(cx, v, &ps::BAND),
             };
-            let step = f.num_or(cx, "step", Dim::LENGTH, Limit::Positive, "0.01 m", 0.01);
-            let s = f.req(cx, "seed", "2012").and_then(|v| seed(cx, v));
+            let step = f.quantity(cx, &ps::STEP);
+            let s = f.whole(cx, &ps::SEED);
             let (length, b, step) = (length?, b?, step?);
             if 2.0 * step > b.min_wavelength {
                 cx.err(
@@ -246,9 +216,9 @@ fn geometry_kind(cx: &mut Cx<'_>, c: &Call) -> Option<(GeometryKind, FieldSpans)
         }
         "wagon" => {
             let file = f
-                .req(cx, "file", "\"wagon.csv\"")
+                .value(cx, &wg::FILE)
                 .and_then(|v| data_file(cx, v, c.dir.as_deref(), "file"));
-            let channel = match f.opt("channel") {
+            let channel = match f.value(cx, &wg::CHANNEL) {
                 None => Some("A1".to_string()),
                 Some(v) => string(cx, v, "channel", "\"A1\"").and_then(|s| {
                     if ["A1", "A2", "Pfeilhöhe"].contains(&s) {
@@ -264,15 +234,15 @@ fn geometry_kind(cx: &mut Cx<'_>, c: &Call) -> Option<(GeometryKind, FieldSpans)
                 }),
             };
             let ch = f
-                .req(cx, "chord", "chord(behind = 2 m, ahead = 4 m)")
+                .value(cx, &wg::CHORD)
                 .and_then(|v| chord(cx, v))
                 .map(|(ch, spans)| {
                     f.nest("chord", &spans);
                     ch
                 });
-            let b = match f.opt("band") {
+            let b = match f.value(cx, &wg::BAND) {
                 None => Some(Band::default()),
-                Some(v) => band(cx, v),
+                Some(v) => band(cx, v, &wg::BAND),
             };
             GeometryKind::Wagon {
                 file: file?,
@@ -283,13 +253,13 @@ fn geometry_kind(cx: &mut Cx<'_>, c: &Call) -> Option<(GeometryKind, FieldSpans)
         }
         "excitation" => {
             let file = f
-                .req(cx, "file", "\"excitation.txt\"")
+                .value(cx, &excitation_schema::FILE)
                 .and_then(|v| data_file(cx, v, c.dir.as_deref(), "file"));
             GeometryKind::Excitation { file: file? }
         }
         "scale_sd" => {
-            let s = sub(cx, &mut f);
-            let sd = f.req_num(cx, "sd", Dim::LENGTH, Limit::Positive, "0.74 mm");
+            let s = sub(cx, &mut f, &scale_sd_schema::SOURCE);
+            let sd = f.quantity(cx, &scale_sd_schema::SD);
             GeometryKind::ScaleSd {
                 source: s?,
                 sd: sd?,
@@ -297,7 +267,7 @@ fn geometry_kind(cx: &mut Cx<'_>, c: &Call) -> Option<(GeometryKind, FieldSpans)
         }
         "sum" => {
             let items = f
-                .req(cx, "sources", "a, b")
+                .value(cx, &sum_schema::SOURCES)
                 .and_then(|v| list(cx, v, "sources"))?;
             let mut parts = Vec::new();
             let mut ok = true;
@@ -316,9 +286,9 @@ fn geometry_kind(cx: &mut Cx<'_>, c: &Call) -> Option<(GeometryKind, FieldSpans)
             GeometryKind::Sum(parts)
         }
         "cut" => {
-            let s = sub(cx, &mut f);
-            let from = f.req_num(cx, "from", Dim::LENGTH, Limit::NonNegative, "100 m");
-            let to = f.req_num(cx, "to", Dim::LENGTH, Limit::Positive, "600 m");
+            let s = sub(cx, &mut f, &cut_schema::SOURCE);
+            let from = f.quantity(cx, &cut_schema::FROM);
+            let to = f.quantity(cx, &cut_schema::TO);
             let (from, to) = (from?, to?);
             if to <= from {
                 cx.err(
@@ -334,8 +304,8 @@ fn geometry_kind(cx: &mut Cx<'_>, c: &Call) -> Option<(GeometryKind, FieldSpans)
             }
         }
         _ => {
-            let s = sub(cx, &mut f);
-            let l = f.req_num(cx, "length", Dim::LENGTH, Limit::Positive, "20 m");
+            let s = sub(cx, &mut f, &ramp_schema::SOURCE);
+            let l = f.quantity(cx, &ramp_schema::LENGTH);
             GeometryKind::Ramp {
                 source: s?,
                 length: l?,

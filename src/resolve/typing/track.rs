@@ -1,48 +1,29 @@
 //! `rail`, layer, `sleeper`, `ballast` and `track` blocks; stiffness sources; calibration.
 
-use super::{count, data_file, decl_span, num_list, record, seed, Cx, Fields, Limit};
-use crate::diag::Diagnostic;
+use super::{data_file, decl_span, record, spec_num, spec_num_list, Cx, Fields};
+use crate::diag::{did_you_mean, Diagnostic};
+use crate::ir::printed::{self, PrintedReference};
+use crate::ir::printed_schema as pr;
 use crate::ir::{
-    Ballast, BeamTheory, CalibratedParameter, Calibration, FieldSpans, Mesh, Rail, Sleeper,
-    Spacing, SpringLayer, StiffnessKind, StiffnessSource, Track,
+    ballast_schema as bs, benkelman_schema as bk, dissertation_schema as ds, layer_schema as ls,
+    least_squares_schema as lq, mesh_schema as ms, rail_schema as rs, sleeper_schema as ss,
+    stand_in_schema as si, track_schema as ts,
 };
-use crate::resolve::builtins::{PARAMETERS, THEORIES};
+use crate::ir::{
+    Ballast, Calibration, FieldSpans, Mesh, Rail, Sleeper, Spacing, SpringLayer, StiffnessKind,
+    StiffnessSource, Track,
+};
 use crate::resolve::value::{Record, VKind, Value};
-use crate::units::Dim;
 
 /// A `rail` block.
 pub(crate) fn rail(cx: &mut Cx<'_>, rec: &Record) -> Option<Rail> {
-    let mut f = Fields::new(rec);
-    let e = f.req_num(
-        cx,
-        "youngs_modulus",
-        Dim::PRESSURE,
-        Limit::Positive,
-        "210000 N/mm^2",
-    );
-    let i = f.req_num(
-        cx,
-        "second_moment",
-        Dim::SECOND_MOMENT,
-        Limit::Positive,
-        "3038 cm^4",
-    );
-    let m = f.req_num(
-        cx,
-        "mass_per_length",
-        Dim::MASS_PER_LENGTH,
-        Limit::Positive,
-        "60.21 kg/m",
-    );
-    let a = f.req_num(cx, "area", Dim::AREA, Limit::Positive, "76.70 cm^2");
-    let g = f.req_num(
-        cx,
-        "shear_modulus",
-        Dim::PRESSURE,
-        Limit::Positive,
-        "80770 N/mm^2",
-    );
-    let k = f.req_num(cx, "shear_coefficient", Dim::NONE, Limit::Positive, "0.4");
+    let mut f = Fields::of(rec, &rs::BLOCK);
+    let e = f.quantity(cx, &rs::YOUNGS_MODULUS);
+    let i = f.quantity(cx, &rs::SECOND_MOMENT);
+    let m = f.quantity(cx, &rs::MASS_PER_LENGTH);
+    let a = f.quantity(cx, &rs::AREA);
+    let g = f.quantity(cx, &rs::SHEAR_MODULUS);
+    let k = f.quantity(cx, &rs::SHEAR_COEFFICIENT);
     let field_spans = f.finish(cx);
     Some(Rail {
         name: rec.name.clone().unwrap_or_else(|| "rail".into()),
@@ -59,22 +40,9 @@ pub(crate) fn rail(cx: &mut Cx<'_>, rec: &Record) -> Option<Rail> {
 
 /// A spring layer (`pad`, `under_sleeper_pad`, `sub_ballast_mat`, `subgrade`).
 pub(crate) fn layer(cx: &mut Cx<'_>, rec: &Record) -> Option<SpringLayer> {
-    let mut f = Fields::new(rec);
-    let k = f.req_num(
-        cx,
-        "stiffness",
-        Dim::STIFFNESS,
-        Limit::Positive,
-        "300 kN/mm",
-    );
-    let c = f.num_or(
-        cx,
-        "damping",
-        Dim::DAMPING,
-        Limit::NonNegative,
-        "50 kN*s/m",
-        0.0,
-    );
+    let mut f = Fields::of(rec, &ls::BLOCK);
+    let k = f.quantity(cx, &ls::STIFFNESS);
+    let c = f.quantity(cx, &ls::DAMPING);
     let field_spans = f.finish(cx);
     Some(SpringLayer {
         name: if rec.top_level {
@@ -91,9 +59,9 @@ pub(crate) fn layer(cx: &mut Cx<'_>, rec: &Record) -> Option<SpringLayer> {
 
 /// A `sleeper` block (values per rail seat).
 pub(crate) fn sleeper(cx: &mut Cx<'_>, rec: &Record) -> Option<Sleeper> {
-    let mut f = Fields::new(rec);
-    let m = f.req_num(cx, "mass", Dim::MASS, Limit::Positive, "150 kg");
-    let a = f.opt_num(cx, "area", Dim::AREA, Limit::Positive, "273000 mm^2");
+    let mut f = Fields::of(rec, &ss::BLOCK);
+    let m = f.quantity(cx, &ss::MASS);
+    let a = f.quantity_opt(cx, &ss::AREA);
     let field_spans = f.finish(cx);
     Some(Sleeper {
         name: if rec.top_level {
@@ -110,26 +78,13 @@ pub(crate) fn sleeper(cx: &mut Cx<'_>, rec: &Record) -> Option<Sleeper> {
 
 /// A `ballast` block: a spring given directly, or from modulus, thickness and area.
 fn ballast(cx: &mut Cx<'_>, rec: &Record) -> Option<Ballast> {
-    let mut f = Fields::new(rec);
-    let k = f.opt_num(
-        cx,
-        "stiffness",
-        Dim::STIFFNESS,
-        Limit::Positive,
-        "150 kN/mm",
-    );
-    let e = f.opt_num(cx, "modulus", Dim::PRESSURE, Limit::Positive, "14 N/mm^2");
-    let h = f.opt_num(cx, "thickness", Dim::LENGTH, Limit::Positive, "300 mm");
-    let a = f.opt_num(cx, "area", Dim::AREA, Limit::Positive, "273000 mm^2");
-    let c = f.num_or(
-        cx,
-        "damping",
-        Dim::DAMPING,
-        Limit::NonNegative,
-        "58.8 kN*s/m",
-        0.0,
-    );
-    let m = f.num_or(cx, "mass", Dim::MASS, Limit::NonNegative, "400 kg", 0.0);
+    let mut f = Fields::of(rec, &bs::BLOCK);
+    let k = f.quantity_opt(cx, &bs::STIFFNESS);
+    let e = f.quantity_opt(cx, &bs::MODULUS);
+    let h = f.quantity_opt(cx, &bs::THICKNESS);
+    let a = f.quantity_opt(cx, &bs::AREA);
+    let c = f.quantity(cx, &bs::DAMPING);
+    let m = f.quantity(cx, &bs::MASS);
     let field_spans = f.finish(cx);
     let (k, e, h, a) = (k?, e?, h?, a?);
     let stiffness = match (k, e) {
@@ -222,23 +177,26 @@ pub(crate) fn stiffness_source(cx: &mut Cx<'_>, v: &Value, what: &str) -> Option
     };
     let rec = call.as_record();
     let mut f = Fields::new(&rec);
+    let mut reference = Some(None);
     let kind = if call.func == "benkelman" {
         let file = f
-            .req(cx, "file", "\"data.csv\"")
+            .value(cx, &bk::FILE)
             .and_then(|fv| data_file(cx, fv, call.dir.as_deref(), "file"));
-        let w = f.opt_num(cx, "wheel_load", Dim::FORCE, Limit::Positive, "85 kN");
+        let w = f.quantity_opt(cx, &bk::WHEEL_LOAD);
+        reference = match f.value(cx, &bk::REFERENCE) {
+            None => Some(None),
+            Some(v) => printed(cx, v, bk::REFERENCE.name).map(Some),
+        };
         StiffnessKind::Benkelman {
             file: file?,
             wheel_load: w?,
         }
     } else {
-        let sd = f.req_num(cx, "sd", Dim::LENGTH, Limit::Positive, "0.20 mm");
-        let mean = f.req_num(cx, "mean", Dim::LENGTH, Limit::Positive, "1.0 mm");
-        let seats = f
-            .req(cx, "seats", "75")
-            .and_then(|x| count(cx, x, 1, "seats"));
-        let s = f.req(cx, "seed", "3").and_then(|x| seed(cx, x));
-        let w = f.opt_num(cx, "wheel_load", Dim::FORCE, Limit::Positive, "105 kN");
+        let sd = f.quantity(cx, &si::SD);
+        let mean = f.quantity(cx, &si::MEAN);
+        let seats = f.whole(cx, &si::SEATS);
+        let s = f.whole(cx, &si::SEED);
+        let w = f.quantity_opt(cx, &si::WHEEL_LOAD);
         StiffnessKind::StandIn {
             sd: sd?,
             mean: mean?,
@@ -249,9 +207,52 @@ pub(crate) fn stiffness_source(cx: &mut Cx<'_>, v: &Value, what: &str) -> Option
     };
     Some(StiffnessSource {
         kind,
+        reference: reference?,
         span: call.span,
         field_spans: f.spans(),
     })
+}
+
+/// A `printed("…")` value: the dissertation's printed values of one data set.
+pub(crate) fn printed(cx: &mut Cx<'_>, v: &Value, what: &str) -> Option<PrintedReference> {
+    let call = match &v.kind {
+        VKind::Call(c) if c.func == "printed" => c,
+        VKind::Error => return None,
+        _ => {
+            cx.err(
+                Diagnostic::error(
+                    "wrong_type",
+                    format!("`{what}` must be printed values, found {}", v.describe()),
+                )
+                .with_label(v.span, format!("this is {}", v.describe()))
+                .with_help(
+                    "name a data set of stdlib/thesis.dvti: `use stdlib.thesis`, then \
+                     `reference = thesis.section4_inside`",
+                ),
+            );
+            return None;
+        }
+    };
+    let rec = call.as_record();
+    let mut f = Fields::new(&rec);
+    let name_v = f.value(cx, &pr::SET)?;
+    let name = super::string(cx, name_v, pr::SET.name, pr::SET.example)?;
+    match printed::set(name) {
+        Some(set) => Some(PrintedReference { set, span: v.span }),
+        None => {
+            let names = printed::SETS.iter().map(|s| s.name);
+            let help = match did_you_mean(name, names.clone()) {
+                Some(h) => format!("did you mean `{h}`?"),
+                None => format!("the printed data sets are {}", names.collect::<Vec<_>>().join(", ")),
+            };
+            cx.err(
+                Diagnostic::error("unknown_name", format!("the dissertation prints no data set `{name}`"))
+                    .with_label(name_v.span, "not a printed data set")
+                    .with_help(help),
+            );
+            None
+        }
+    }
 }
 
 /// A `calibration = …` value.
@@ -283,103 +284,76 @@ fn calibration_spanned(cx: &mut Cx<'_>, v: &Value) -> Option<(Calibration, Field
     };
     let rec = call.as_record();
     let mut f = Fields::new(&rec);
-    if call.func == "dissertation" {
-        let tol = f.num_or(
-            cx,
-            "tolerance",
-            Dim::LENGTH,
-            Limit::Positive,
-            "0.01 mm",
-            1e-5,
-        );
-        let it = f.count_or(cx, "max_iterations", 1, 30);
-        let c = Calibration::Dissertation {
+    let c = if call.func == "dissertation" {
+        let tol = f.quantity(cx, &ds::TOLERANCE);
+        let it = f.whole(cx, &ds::MAX_ITERATIONS);
+        Calibration::Dissertation {
             tolerance: tol?,
             max_iterations: usize::try_from(it?).ok()?,
-        };
-        Some((c, f.spans()))
+        }
     } else {
-        // The weight multiplies (ln k_{j+1} − ln k_j)² against squared deflection residuals,
-        // so it is an area; the default is the FEM crate's 1e-3 mm².
-        let r = f.num_or(
-            cx,
-            "regularisation",
-            Dim::AREA,
-            Limit::NonNegative,
-            "0.001 mm^2",
-            1e-9,
-        );
-        let it = f.count_or(cx, "max_iterations", 1, 100);
-        let p = f.symbol_or(cx, "parameter", PARAMETERS, "ballast");
-        let c = Calibration::LeastSquares {
+        let r = f.quantity(cx, &lq::REGULARISATION);
+        let it = f.whole(cx, &lq::MAX_ITERATIONS);
+        let p = f.choice(cx, &lq::PARAMETER);
+        Calibration::LeastSquares {
             regularisation: r?,
             max_iterations: usize::try_from(it?).ok()?,
-            parameter: match p? {
-                "support" => CalibratedParameter::Support,
-                _ => CalibratedParameter::Ballast,
-            },
-        };
-        Some((c, f.spans()))
-    }
+            parameter: p?,
+        }
+    };
+    Some((c, f.spans()))
 }
 
 fn mesh(cx: &mut Cx<'_>, rec: &Record) -> Option<(Mesh, FieldSpans)> {
-    let mut f = Fields::new(rec);
-    let n = f.count_or(cx, "elements_per_bay", 1, 4);
-    let t = f.symbol_or(cx, "theory", THEORIES, "euler_bernoulli");
+    let mut f = Fields::of(rec, &ms::BLOCK);
+    let n = f.whole(cx, &ms::ELEMENTS_PER_BAY);
+    let t = f.choice(cx, &ms::THEORY);
     let spans = f.finish(cx);
     let m = Mesh {
         elements_per_bay: usize::try_from(n?).ok()?,
-        theory: match t? {
-            "timoshenko" => BeamTheory::Timoshenko,
-            _ => BeamTheory::EulerBernoulli,
-        },
+        theory: t?,
     };
     Some((m, spans))
 }
 
 /// A `track` block.
 pub(crate) fn track(cx: &mut Cx<'_>, rec: &Record) -> Option<Track> {
-    let mut f = Fields::new(rec);
+    let mut f = Fields::of(rec, &ts::BLOCK);
     let rail_v = f
-        .req(cx, "rail", "r60e2")
+        .value(cx, &ts::RAIL)
         .and_then(|v| record(cx, v, "rail", "rail"))
         .and_then(|r| rail(cx, r));
-    let spacing = f.req(cx, "spacing", "600 mm").and_then(|v| match &v.kind {
-        VKind::List(_) => {
-            num_list(cx, v, Dim::LENGTH, Limit::Positive, "spacing", "600 mm").map(Spacing::Bays)
-        }
-        _ => super::num(cx, v, Dim::LENGTH, Limit::Positive, "spacing", "600 mm")
-            .map(Spacing::Uniform),
+    let spacing = f.value(cx, &ts::SPACING).and_then(|v| match &v.kind {
+        VKind::List(_) => spec_num_list(cx, v, &ts::SPACING).map(Spacing::Bays),
+        _ => spec_num(cx, v, &ts::SPACING).map(Spacing::Uniform),
     });
-    let seats = match f.opt("seats") {
-        None => Some(None),
-        Some(v) => count(cx, v, 2, "seats").map(|n| usize::try_from(n).ok()),
-    };
-    let boundary = f.count_or(cx, "boundary_seats", 0, 0);
+    let seats = f
+        .whole_opt(cx, &ts::SEATS)
+        .map(|n| n.and_then(|n| usize::try_from(n).ok()));
+    let boundary = f.whole(cx, &ts::BOUNDARY_SEATS);
     let pad = f
-        .req(cx, "pad", "{ stiffness = 300 kN/mm }")
+        .value(cx, &ts::PAD)
         .and_then(|v| layer_field(cx, v, "pad"));
     let sl = f
-        .req(cx, "sleeper", "{ mass = 150 kg }")
+        .value(cx, &ts::SLEEPER)
         .and_then(|v| record(cx, v, "sleeper", "sleeper"))
         .and_then(|r| sleeper(cx, r));
     let ballast_v = f
-        .req(cx, "ballast", "{ stiffness = 150 kN/mm }")
+        .value(cx, &ts::BALLAST)
         .and_then(|v| record(cx, v, "ballast", "ballast"))
         .and_then(|r| ballast(cx, r));
     let opt_layer = |f: &mut Fields<'_>, cx: &mut Cx<'_>, key: &'static str| match f.opt(key) {
         None => Some(None),
         Some(v) => layer_field(cx, v, key).map(Some),
     };
-    let usp = opt_layer(&mut f, cx, "under_sleeper_pad");
-    let mat = opt_layer(&mut f, cx, "sub_ballast_mat");
-    let subgrade = opt_layer(&mut f, cx, "subgrade");
-    let stiffness = match f.opt("stiffness") {
+    let usp = opt_layer(&mut f, cx, ts::UNDER_SLEEPER_PAD.name);
+    let mat = opt_layer(&mut f, cx, ts::SUB_BALLAST_MAT.name);
+    let subgrade = opt_layer(&mut f, cx, ts::SUBGRADE.name);
+    let stiffness = match f.value(cx, &ts::STIFFNESS) {
         None => Some(None),
         Some(v) => stiffness_source(cx, v, "stiffness").map(Some),
     };
-    let calib_v = f.opt("calibration");
+    let calib_v = f.value(cx, &ts::CALIBRATION);
     let calib = match calib_v {
         None => Some(None),
         Some(v) => calibration_spanned(cx, v).map(|(c, spans)| {
@@ -387,7 +361,7 @@ pub(crate) fn track(cx: &mut Cx<'_>, rec: &Record) -> Option<Track> {
             Some(c)
         }),
     };
-    let mesh_v = match f.opt("mesh") {
+    let mesh_v = match f.value(cx, &ts::MESH) {
         None => Some(Mesh::default()),
         Some(v) => record(cx, v, "mesh", "mesh")
             .and_then(|r| mesh(cx, r))
@@ -396,47 +370,19 @@ pub(crate) fn track(cx: &mut Cx<'_>, rec: &Record) -> Option<Track> {
                 m
             }),
     };
-    let overhang = f.opt_num(cx, "overhang", Dim::LENGTH, Limit::NonNegative, "1.2 m");
+    let overhang = f.quantity_opt(cx, &ts::OVERHANG);
     let mut field_spans = f.finish(cx);
 
     let (spacing, seats, stiffness, calib) = (spacing?, seats?, stiffness?, calib?);
-    if let (Spacing::Bays(b), Some(n)) = (&spacing, seats) {
-        if b.len() + 1 != n {
-            cx.err(
-                Diagnostic::error(
-                    "inconsistent",
-                    format!(
-                        "{} lists {} bay lengths but has {n} seats (expected {})",
-                        rec.describe(),
-                        b.len(),
-                        n.saturating_sub(1)
-                    ),
-                )
-                .with_label(
-                    rec.field("spacing").map_or(rec.span, |x| x.value.span),
-                    "bay lengths",
-                )
-                .with_help(
-                    "a list `spacing` gives the distance between each pair of neighbouring seats",
-                ),
-            );
-            return None;
-        }
-    }
-    if let (Some(_), Some(src)) = (&calib, &stiffness) {
-        if !matches!(src.kind, StiffnessKind::Benkelman { .. }) {
-            let span = calib_v.map_or(rec.span, |v| v.span);
-            cx.err(
-                Diagnostic::error(
-                    "inconsistent",
-                    "a calibration needs measured Benkelman data to calibrate against",
-                )
-                .with_label(span, "nothing to calibrate")
-                .with_help("use `stiffness = benkelman(\"file.csv\", wheel_load = 85 kN)`, or remove `calibration`"),
-            );
-            return None;
-        }
-    }
+    consistent(
+        cx,
+        rec,
+        &spacing,
+        seats,
+        calib.is_some(),
+        stiffness.as_ref(),
+        calib_v,
+    )?;
     let boundary = usize::try_from(boundary?).ok()?;
     let (rail_v, pad, sl, ballast_v) = (rail_v?, pad?, sl?, ballast_v?);
     let (usp, mat, subgrade) = (usp?, mat?, subgrade?);
@@ -472,6 +418,57 @@ pub(crate) fn track(cx: &mut Cx<'_>, rec: &Record) -> Option<Track> {
         span: decl_span(rec),
         field_spans,
     })
+}
+
+/// A track's fields agree with each other: as many bay lengths as seats − 1, and a
+/// calibration only with measured data. `None` when they do not (reported).
+fn consistent(
+    cx: &mut Cx<'_>,
+    rec: &Record,
+    spacing: &Spacing,
+    seats: Option<usize>,
+    calibrated: bool,
+    stiffness: Option<&StiffnessSource>,
+    calib_v: Option<&Value>,
+) -> Option<()> {
+    if let (Spacing::Bays(b), Some(n)) = (spacing, seats) {
+        if b.len() + 1 != n {
+            cx.err(
+                Diagnostic::error(
+                    "inconsistent",
+                    format!(
+                        "{} lists {} bay lengths but has {n} seats (expected {})",
+                        rec.describe(),
+                        b.len(),
+                        n.saturating_sub(1)
+                    ),
+                )
+                .with_label(
+                    rec.field("spacing").map_or(rec.span, |x| x.value.span),
+                    "bay lengths",
+                )
+                .with_help(
+                    "a list `spacing` gives the distance between each pair of neighbouring seats",
+                ),
+            );
+            return None;
+        }
+    }
+    if let (true, Some(src)) = (calibrated, stiffness) {
+        if !matches!(src.kind, StiffnessKind::Benkelman { .. }) {
+            let span = calib_v.map_or(rec.span, |v| v.span);
+            cx.err(
+                Diagnostic::error(
+                    "inconsistent",
+                    "a calibration needs measured Benkelman data to calibrate against",
+                )
+                .with_label(span, "nothing to calibrate")
+                .with_help("use `stiffness = benkelman(\"file.csv\", wheel_load = 85 kN)`, or remove `calibration`"),
+            );
+            return None;
+        }
+    }
+    Some(())
 }
 
 /// Adds the field spans of a track's parts under their field names.

@@ -1,38 +1,23 @@
 //! `vehicle` blocks: bodies, wheelsets, suspension elements, contact.
 
-use super::{decl_span, num_list, Cx, Fields, Limit};
+use super::{decl_span, Cx, Fields};
 use crate::diag::{did_you_mean, Diagnostic};
+use crate::ir::{
+    body_schema as bo, curve_schema as cu, hertz_schema as hz, linear_contact_schema as lc,
+    suspension_schema as su, wheelset_schema as ws,
+};
 use crate::ir::{Body, Contact, FieldSpans, Suspension, SuspensionLaw, Vehicle, Wheelset};
 use crate::resolve::value::{Record, VKind, Value};
 use crate::syntax::Span;
-use crate::units::Dim;
 use std::collections::BTreeSet;
 
 fn body(cx: &mut Cx<'_>, rec: &Record) -> Option<Body> {
-    let mut f = Fields::new(rec);
-    let m = f.req_num(cx, "mass", Dim::MASS, Limit::Positive, "48000 kg");
-    let iyy = f.req_num(
-        cx,
-        "pitch_inertia",
-        Dim::INERTIA,
-        Limit::Positive,
-        "2397000 kg*m^2",
-    );
-    let ixx = f.opt_num(
-        cx,
-        "roll_inertia",
-        Dim::INERTIA,
-        Limit::Positive,
-        "89998 kg*m^2",
-    );
-    let izz = f.opt_num(
-        cx,
-        "yaw_inertia",
-        Dim::INERTIA,
-        Limit::Positive,
-        "2397000 kg*m^2",
-    );
-    let x = f.num_or(cx, "x", Dim::LENGTH, Limit::Any, "0 m", 0.0);
+    let mut f = Fields::of(rec, &bo::BLOCK);
+    let m = f.quantity(cx, &bo::MASS);
+    let iyy = f.quantity(cx, &bo::PITCH_INERTIA);
+    let ixx = f.quantity_opt(cx, &bo::ROLL_INERTIA);
+    let izz = f.quantity_opt(cx, &bo::YAW_INERTIA);
+    let x = f.quantity(cx, &bo::X);
     let field_spans = f.finish(cx);
     Some(Body {
         name: rec.name.clone().unwrap_or_default(),
@@ -69,15 +54,15 @@ fn reference<'v>(cx: &mut Cx<'_>, v: &'v Value, what: &str) -> Option<(&'v str, 
 }
 
 fn wheelset(cx: &mut Cx<'_>, rec: &Record) -> Option<(Wheelset, Span)> {
-    let mut f = Fields::new(rec);
-    let m = f.req_num(cx, "mass", Dim::MASS, Limit::Positive, "1500 kg");
-    let x = f.req_num(cx, "x", Dim::LENGTH, Limit::Any, "6.45 m");
-    let r = f.opt_num(cx, "wheel_radius", Dim::LENGTH, Limit::Positive, "0.575 m");
-    let d = f.opt_num(cx, "wheel_diameter", Dim::LENGTH, Limit::Positive, "1.15 m");
+    let mut f = Fields::of(rec, &ws::BLOCK);
+    let m = f.quantity(cx, &ws::MASS);
+    let x = f.quantity(cx, &ws::X);
+    let r = f.quantity_opt(cx, &ws::WHEEL_RADIUS);
+    let d = f.quantity_opt(cx, &ws::WHEEL_DIAMETER);
     let carrier = f
-        .req(cx, "carrier", "bogie_front")
+        .value(cx, &ws::CARRIER)
         .and_then(|v| reference(cx, v, "carrier"));
-    let wheels = f.count_or(cx, "wheels", 1, 2);
+    let wheels = f.whole(cx, &ws::WHEELS);
     let field_spans = f.finish(cx);
     let radius = match (r?, d?) {
         (Some(r), None) => r,
@@ -142,12 +127,8 @@ fn curve(cx: &mut Cx<'_>, v: &Value) -> Option<(Vec<f64>, Vec<f64>)> {
     };
     let rec = c.as_record();
     let mut f = Fields::new(&rec);
-    let vel = f
-        .req(cx, "velocity", "[0 m/s, 0.1 m/s]")
-        .and_then(|x| num_list(cx, x, Dim::SPEED, Limit::Any, "velocity", "0.1 m/s"));
-    let force = f
-        .req(cx, "force", "[0 kN, 2 kN]")
-        .and_then(|x| num_list(cx, x, Dim::FORCE, Limit::Any, "force", "2 kN"));
+    let vel = f.quantities(cx, &cu::VELOCITY);
+    let force = f.quantities(cx, &cu::FORCE);
     let (vel, force) = (vel?, force?);
     if vel.len() != force.len() || vel.len() < 2 {
         cx.err(
@@ -183,31 +164,19 @@ struct RawSuspension {
 }
 
 fn suspension(cx: &mut Cx<'_>, rec: &Record) -> Option<RawSuspension> {
-    let mut f = Fields::new(rec);
+    let mut f = Fields::of(rec, &su::BLOCK);
     let upper = f
-        .req(cx, "upper", "car_body")
+        .value(cx, &su::UPPER)
         .and_then(|v| reference(cx, v, "upper"));
     let lower = f
-        .req(cx, "lower", "bogie_front")
+        .value(cx, &su::LOWER)
         .and_then(|v| reference(cx, v, "lower"));
-    let x = f.req_num(cx, "x", Dim::LENGTH, Limit::Any, "4.95 m");
-    let n = f.count_or(cx, "count", 1, 1);
-    let k = f.opt_num(
-        cx,
-        "stiffness",
-        Dim::STIFFNESS,
-        Limit::NonNegative,
-        "8.91e6 N/m",
-    );
-    let c = f.opt_num(cx, "damping", Dim::DAMPING, Limit::Positive, "4.5e4 N*s/m");
-    let km = f.opt_num(
-        cx,
-        "mounting_stiffness",
-        Dim::STIFFNESS,
-        Limit::Positive,
-        "6.0e6 N/m",
-    );
-    let cv = match f.opt("damper_curve") {
+    let x = f.quantity(cx, &su::X);
+    let n = f.whole(cx, &su::COUNT);
+    let k = f.quantity_opt(cx, &su::STIFFNESS);
+    let c = f.quantity_opt(cx, &su::DAMPING);
+    let km = f.quantity_opt(cx, &su::MOUNTING_STIFFNESS);
+    let cv = match f.value(cx, &su::DAMPER_CURVE) {
         None => Some(None),
         Some(v) => curve(cx, v).map(Some),
     };
@@ -308,30 +277,15 @@ fn contact(cx: &mut Cx<'_>, v: &Value) -> Option<(Contact, FieldSpans)> {
     let rec = c.as_record();
     let mut f = Fields::new(&rec);
     if c.func == "hertz" {
-        // THESIS.md: G = 3.86·R^(−0.115)·10⁻⁸ m/N^(2/3) for a worn profile.
-        let g = f.num_or(
-            cx,
-            "coefficient",
-            Dim::NONE,
-            Limit::Positive,
-            "3.86e-8",
-            3.86e-8,
-        );
-        let e = f.num_or(
-            cx,
-            "radius_exponent",
-            Dim::NONE,
-            Limit::Any,
-            "-0.115",
-            -0.115,
-        );
+        let g = f.quantity(cx, &hz::COEFFICIENT);
+        let e = f.quantity(cx, &hz::RADIUS_EXPONENT);
         let c = Contact::Hertz {
             coefficient: g?,
             radius_exponent: e?,
         };
         Some((c, f.spans()))
     } else {
-        let k = f.req_num(cx, "stiffness", Dim::STIFFNESS, Limit::Positive, "1.4 GN/m");
+        let k = f.quantity(cx, &lc::STIFFNESS);
         Some((Contact::Linear { stiffness: k? }, f.spans()))
     }
 }
@@ -341,10 +295,7 @@ pub(crate) fn vehicle(cx: &mut Cx<'_>, rec: &Record) -> Option<Vehicle> {
     let mut bodies = Vec::new();
     let mut wheelsets = Vec::new();
     let mut raw_susp = Vec::new();
-    let mut contact_law = Some(Contact::Hertz {
-        coefficient: 3.86e-8,
-        radius_exponent: -0.115,
-    });
+    let mut contact_law = Some(Contact::default());
     let mut ok = true;
     // The vehicle's fields are its parts (by name) and `contact` with its arguments.
     let mut field_spans = FieldSpans::new();

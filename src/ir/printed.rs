@@ -1,0 +1,173 @@
+//! The dissertation's printed Model 1 values (THESIS.md), as typed tables a scenario names.
+//!
+//! `stdlib/thesis.dvti` binds each data set's table by name (`let section4_inside =
+//! printed("section4_inside")`), and a measurement declares the one it is compared with:
+//! `benkelman("…csv", wheel_load = 85 kN, reference = thesis.section4_inside)`. The values are
+//! shown beside computed ones, at the set's wheel load, never used as results; a measurement
+//! that declares none is shown without comparison, whatever its file is called.
+
+use crate::syntax::Span;
+use serde::{Serialize, Serializer};
+
+/// One row of Table 17: (n, max mm, min mm, mean mm, sd mm, CV %).
+pub type Table17Row = (usize, f64, f64, f64, f64, f64);
+
+/// Which part of a file a Table 17 row covers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Population {
+    /// Every seat of the file (section 3).
+    All,
+    /// Section 4 without sub-ballast mat.
+    NoMat,
+    /// Section 4 with sub-ballast mat.
+    Mat,
+}
+
+/// Table 30 for one rail: the number of differences > 0.01 mm between iterations n and n − 1
+/// (n = 1…6), and which rail the dissertation printed it for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Table30 {
+    /// Differences per iteration.
+    pub changes: [usize; 6],
+    /// "left rail" (field side) or "right rail" (inside).
+    pub rail: &'static str,
+}
+
+/// The printed values of one measured data set.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PrintedSet {
+    /// Its name in `printed("…")`.
+    pub name: &'static str,
+    /// The wheel load the values were printed for, kN.
+    pub wheel_load_kn: f64,
+    /// Table 17 rows by population.
+    pub table17: &'static [(Population, Table17Row)],
+    /// Table 30, when printed for this rail.
+    pub table30: Option<Table30>,
+    /// Whether this is the dissertation's own calibration case (§5.2), which Tables 27 and 31
+    /// print the errors of.
+    pub calibration_case: bool,
+}
+
+impl PrintedSet {
+    /// The Table 17 row of `population`, when the data are at the set's wheel load (N).
+    pub fn table17(&self, wheel_load: Option<f64>, population: Population) -> Option<Table17Row> {
+        if !self.at_load(wheel_load) {
+            return None;
+        }
+        self.table17
+            .iter()
+            .find(|(p, _)| *p == population)
+            .map(|(_, r)| *r)
+    }
+
+    /// Whether `wheel_load` (N) is the set's.
+    pub fn at_load(&self, wheel_load: Option<f64>) -> bool {
+        wheel_load.is_some_and(|q| (q - self.wheel_load_kn * 1e3).abs() <= 1e-6 * q.abs())
+    }
+}
+
+/// Every printed data set (THESIS.md, "Benkelman statistics" and "Model 1 calibration").
+pub const SETS: &[PrintedSet] = &[
+    // Table 17, section 3 (no sub-ballast mat), field side rail, 100 kN.
+    PrintedSet {
+        name: "section3_field_side",
+        wheel_load_kn: 100.0,
+        table17: &[(Population::All, (75, 1.25, 0.86, 1.05, 0.08, 7.8))],
+        table30: None,
+        calibration_case: false,
+    },
+    // Table 17, section 3, inside rail, 85 kN.
+    PrintedSet {
+        name: "section3_inside",
+        wheel_load_kn: 85.0,
+        table17: &[(Population::All, (75, 1.05, 0.77, 0.90, 0.07, 7.9))],
+        table30: None,
+        calibration_case: false,
+    },
+    // Table 17, section 4, field side rail, 100 kN (without / with sub-ballast mat); Table 30's
+    // left column.
+    PrintedSet {
+        name: "section4_field_side",
+        wheel_load_kn: 100.0,
+        table17: &[
+            (Population::NoMat, (43, 1.29, 0.91, 1.03, 0.09, 8.4)),
+            (Population::Mat, (7, 2.33, 2.10, 2.21, 0.08, 3.4)),
+        ],
+        table30: Some(Table30 {
+            changes: [335, 269, 192, 103, 17, 0],
+            rail: "left rail",
+        }),
+        calibration_case: false,
+    },
+    // Table 17, section 4, inside rail, 85 kN: the dissertation's own calibration case (§5.2),
+    // Table 30's right column, and Tables 27 and 31.
+    PrintedSet {
+        name: "section4_inside",
+        wheel_load_kn: 85.0,
+        table17: &[
+            (Population::NoMat, (23, 1.10, 0.89, 0.99, 0.07, 7.2)),
+            (Population::Mat, (7, 2.10, 1.90, 2.00, 0.08, 3.7)),
+        ],
+        table30: Some(Table30 {
+            changes: [243, 131, 83, 69, 12, 0],
+            rail: "right rail",
+        }),
+        calibration_case: true,
+    },
+];
+
+/// Table 30, "total numbers" on each rail.
+pub const TABLE30_TOTAL: usize = 450;
+
+/// Table 27, errors after the initial condition (measured − simulated, mm) at offsets
+/// 0, 0.6, 1.2, 1.8, 2.4 m, and the measured maximum (mm): (seat, errors, measured max).
+pub const TABLE27: [(i64, [f64; 5], f64); 6] = [
+    (10, [0.26, 0.47, 0.21, 0.07, 0.06], 2.04),
+    (12, [0.36, 0.31, 0.14, 0.08, 0.02], 2.10),
+    (14, [0.45, 0.18, 0.07, 0.00, 0.00], 1.98),
+    (16, [0.27, 0.01, 0.01, 0.00, -0.02], 1.44),
+    (18, [0.00, 0.00, 0.00, 0.00, 0.00], 0.84),
+    (20, [0.01, 0.00, 0.04, 0.00, 0.01], 0.74),
+];
+
+/// Table 31, errors after the 6th iteration (measured − simulated, mm) at offsets
+/// 0, 0.6, …, 4.8 m: (seat, errors).
+pub const TABLE31: [(i64, [f64; 9]); 6] = [
+    (
+        10,
+        [-0.04, 0.17, -0.04, -0.08, 0.01, 0.03, 0.00, 0.00, 0.00],
+    ),
+    (
+        12,
+        [-0.01, -0.05, -0.10, -0.01, 0.02, 0.00, 0.01, 0.00, 0.01],
+    ),
+    (
+        14,
+        [0.05, -0.11, -0.04, 0.00, 0.00, -0.01, 0.00, 0.01, 0.00],
+    ),
+    (16, [0.05, -0.07, 0.01, 0.00, 0.00, 0.00, 0.01, 0.00, 0.00]),
+    (18, [-0.01, 0.01, 0.00, 0.00, 0.00, 0.01, 0.00, 0.00, 0.00]),
+    (20, [0.00, 0.00, -0.01, 0.00, 0.01, 0.00, 0.02, 0.00, 0.00]),
+];
+
+/// The printed set called `name`.
+pub fn set(name: &str) -> Option<&'static PrintedSet> {
+    SETS.iter().find(|s| s.name == name)
+}
+
+/// A measurement's declared comparison: `reference = thesis.section4_inside`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PrintedReference {
+    /// The printed values.
+    pub set: &'static PrintedSet,
+    /// Where `reference = …` is written.
+    pub span: Span,
+}
+
+impl Serialize for PrintedReference {
+    /// As the set's name: the values are fixed by it.
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.set.name)
+    }
+}
