@@ -2,6 +2,4 @@
 //! `benkelman(…, reference = …)` declares ([`crate::ir::printed`]), never one chosen by the
 //! data file's name.
 
-pub use crate::ir::printed::{
-    PrintedSet, Population, Table17Row, TABLE27, TABLE30_TOTAL, TABLE31,
-};
+pub use crate::ir::printed::{Population, PrintedSet, Table17Row, TABLE27, TABLE30_TOTAL, TABLE31};

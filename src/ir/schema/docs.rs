@@ -150,9 +150,15 @@ mod tests {
     #[test]
     fn a_table_lists_every_field_with_its_default_and_range() {
         let t = table(&crate::ir::layer_schema::BLOCK);
-        assert!(t.contains("| `stiffness` | stiffness (N/m), > 0 | required |"), "{t}");
+        assert!(
+            t.contains("| `stiffness` | stiffness (N/m), > 0 | required |"),
+            "{t}"
+        );
         assert!(t.contains("| `damping` |") && t.contains("| [0] |"), "{t}");
         assert!(t.contains("plausible: 0.1 kN/mm – 10000 kN/mm"), "{t}");
-        assert_eq!(splice("a\n<!-- fields: nothing -->\n<!-- /fields -->"), Err("no schema for `nothing`".into()));
+        assert_eq!(
+            splice("a\n<!-- fields: nothing -->\n<!-- /fields -->"),
+            Err("no schema for `nothing`".into())
+        );
     }
 }

@@ -460,8 +460,8 @@ mod tests {
                 assert!(!names.contains(&f.name), "{}.{} twice", b.id(), f.name);
                 names.push(f.name);
                 assert!(!f.doc.is_empty(), "{}.{} has no doc", b.id(), f.name);
-                let needs_example = !matches!(f.kind, Kind::Symbol(_) | Kind::Count { .. })
-                    || f.required();
+                let needs_example =
+                    !matches!(f.kind, Kind::Symbol(_) | Kind::Count { .. }) || f.required();
                 assert!(
                     !needs_example || !f.example.is_empty(),
                     "{}.{} has no example",
@@ -478,14 +478,21 @@ mod tests {
                 }
                 if let Need::Default { value, .. } = f.need {
                     let fits = match (f.kind, value) {
-                        (Kind::Quantity { .. }, Fallback::Number(x)) => f.plausible().contains(x) || x == 0.0,
+                        (Kind::Quantity { .. }, Fallback::Number(x)) => {
+                            f.plausible().contains(x) || x == 0.0
+                        }
                         (Kind::Count { min }, Fallback::Count(n)) => {
                             n >= min && f.counts.is_none_or(|c| c.lo <= n && n <= c.hi)
                         }
                         (Kind::Symbol(_), Fallback::Symbol(_)) => true,
                         _ => false,
                     };
-                    assert!(fits, "{}.{}: the default does not fit the field", b.id(), f.name);
+                    assert!(
+                        fits,
+                        "{}.{}: the default does not fit the field",
+                        b.id(),
+                        f.name
+                    );
                 }
             }
         }

@@ -143,6 +143,7 @@ impl Evaluator<'_> {
         }
     }
 
+    /// A call of a built-in function: its arguments bound to the parameters of its schema.
     pub(super) fn call(
         &mut self,
         m: ModuleId,
@@ -151,129 +152,29 @@ impl Evaluator<'_> {
         span: Span,
     ) -> Value {
         let Some(b) = builtin(&func.name) else {
-            let names: Vec<&str> = BUILTINS.iter().map(|b| b.name).collect();
-            let help = match did_you_mean(&func.name, names.iter().copied()) {
-                Some(h) => {
-                    let summary = builtin(&h).map_or("", |b| b.summary);
-                    format!("did you mean `{h}` ({summary})?")
-                }
-                None => format!("the functions are {}", names.join(", ")),
-            };
-            self.err(
-                Diagnostic::error("unknown_name", format!("unknown function `{}`", func.name))
-                    .with_label(func.span, "not a function dvti knows")
-                    .with_help(help),
-            );
+            self.unknown_function(func);
             for a in args {
                 let _ = self.expr(m, &a.value);
             }
             return Value::error(span);
         };
-        let mut bound: Vec<(String, Value)> = Vec::new();
-        let mut positional: Vec<Value> = Vec::new();
-        let mut ok = true;
-        for a in args {
-            let v = self.expr(m, &a.value);
-            match &a.name {
-                None => positional.push(v),
-                Some(n) => {
-                    if !b.params.iter().any(|p| p.name == n.name) {
-                        let names: Vec<&str> = b.params.iter().map(|p| p.name).collect();
-                        let help = match did_you_mean(&n.name, names.iter().copied()) {
-                            Some(h) => format!("did you mean `{h}`?"),
-                            None => format!("`{}` takes {}", b.name, names.join(", ")),
-                        };
-                        self.err(
-                            Diagnostic::error(
-                                "bad_call",
-                                format!("`{}` has no argument `{}`", b.name, n.name),
-                            )
-                            .with_label(n.span, "unknown argument")
-                            .with_help(help),
-                        );
-                        ok = false;
-                        continue;
-                    }
-                    if let Some((_, prev)) = bound.iter().find(|(k, _)| *k == n.name) {
-                        let prev_span = prev.span;
-                        self.err(
-                            Diagnostic::error(
-                                "duplicate",
-                                format!("argument `{}` is given twice", n.name),
-                            )
-                            .with_label(n.span, "given again here")
-                            .with_label(prev_span, "first given here"),
-                        );
-                        ok = false;
-                        continue;
-                    }
-                    bound.push((n.name.clone(), v));
-                }
-            }
-        }
+        let (mut bound, positional, mut ok) = self.bind_named(m, b, args);
         if b.variadic {
-            if let Some(p) = b.params.first() {
-                if !positional.is_empty() {
-                    let list_span = Span::new(
-                        span.file,
-                        positional.first().map_or(span.start, |v| v.span.start),
-                        positional.last().map_or(span.end, |v| v.span.end),
-                    );
-                    bound.push((
-                        p.name.to_string(),
-                        Value::new(VKind::List(positional), list_span),
-                    ));
-                }
+            if let (Some(p), false) = (b.params.first(), positional.is_empty()) {
+                let list_span = Span::new(
+                    span.file,
+                    positional.first().map_or(span.start, |v| v.span.start),
+                    positional.last().map_or(span.end, |v| v.span.end),
+                );
+                bound.push((
+                    p.name.to_string(),
+                    Value::new(VKind::List(positional), list_span),
+                ));
             }
         } else {
-            let free: Vec<&crate::ir::schema::FieldSpec> = b
-                .params
-                .iter()
-                .filter(|p| !bound.iter().any(|(k, _)| k == p.name))
-                .collect();
-            if positional.len() > free.len() {
-                let extra = &positional[free.len()];
-                self.err(
-                    Diagnostic::error(
-                        "bad_call",
-                        format!(
-                            "`{}` takes {} argument{}, {} given",
-                            b.name,
-                            b.params.len(),
-                            if b.params.len() == 1 { "" } else { "s" },
-                            args.len()
-                        ),
-                    )
-                    .with_label(extra.span, "one too many")
-                    .with_help(format!("for example `{}`", call_example(b))),
-                );
-                ok = false;
-            }
-            for (p, v) in free.iter().zip(positional) {
-                bound.push((p.name.to_string(), v));
-            }
+            ok &= self.bind_positional(b, &mut bound, positional, args.len());
         }
-        for p in b.params.iter().filter(|p| p.required()) {
-            if !bound.iter().any(|(k, _)| k == p.name) && ok {
-                let help = if b.name == "psd" && p.name == "seed" {
-                    "add `seed = 2012` (any whole number): the random phases come from it, so the \
-                     same seed always gives the same track"
-                        .to_string()
-                } else {
-                    format!("add `{} = {}`", p.name, p.example)
-                };
-                self.err(
-                    Diagnostic::error(
-                        "missing_argument",
-                        format!("`{}` needs `{}`", b.name, p.name),
-                    )
-                    .with_label(span, format!("no `{}` given", p.name))
-                    .with_help(help),
-                );
-                ok = false;
-            }
-        }
-        if !ok {
+        if !(ok && self.all_required(b, &bound, span)) {
             return Value::error(span);
         }
         // Keep the declaration order of the parameters: deterministic and readable.
@@ -297,6 +198,143 @@ impl Evaluator<'_> {
             depth,
         };
         Value::new(VKind::Call(Rc::new(call)), span)
+    }
+
+    fn unknown_function(&mut self, func: &ast::Ident) {
+        let names: Vec<&str> = BUILTINS.iter().map(|b| b.name).collect();
+        let help = match did_you_mean(&func.name, names.iter().copied()) {
+            Some(h) => {
+                let summary = builtin(&h).map_or("", |b| b.summary);
+                format!("did you mean `{h}` ({summary})?")
+            }
+            None => format!("the functions are {}", names.join(", ")),
+        };
+        self.err(
+            Diagnostic::error("unknown_name", format!("unknown function `{}`", func.name))
+                .with_label(func.span, "not a function dvti knows")
+                .with_help(help),
+        );
+    }
+
+    /// Evaluates every argument: the named ones bound (each once, to a parameter of `b`),
+    /// the positional ones returned in order; false when a name is unknown or repeated.
+    fn bind_named(
+        &mut self,
+        m: ModuleId,
+        b: &builtins::Builtin,
+        args: &[ast::Arg],
+    ) -> (Vec<(String, Value)>, Vec<Value>, bool) {
+        let mut bound: Vec<(String, Value)> = Vec::new();
+        let mut positional: Vec<Value> = Vec::new();
+        let mut ok = true;
+        for a in args {
+            let v = self.expr(m, &a.value);
+            let Some(n) = &a.name else {
+                positional.push(v);
+                continue;
+            };
+            if !b.params.iter().any(|p| p.name == n.name) {
+                let names: Vec<&str> = b.params.iter().map(|p| p.name).collect();
+                let help = match did_you_mean(&n.name, names.iter().copied()) {
+                    Some(h) => format!("did you mean `{h}`?"),
+                    None => format!("`{}` takes {}", b.name, names.join(", ")),
+                };
+                self.err(
+                    Diagnostic::error(
+                        "bad_call",
+                        format!("`{}` has no argument `{}`", b.name, n.name),
+                    )
+                    .with_label(n.span, "unknown argument")
+                    .with_help(help),
+                );
+                ok = false;
+                continue;
+            }
+            if let Some((_, prev)) = bound.iter().find(|(k, _)| *k == n.name) {
+                let prev_span = prev.span;
+                self.err(
+                    Diagnostic::error("duplicate", format!("argument `{}` is given twice", n.name))
+                        .with_label(n.span, "given again here")
+                        .with_label(prev_span, "first given here"),
+                );
+                ok = false;
+                continue;
+            }
+            bound.push((n.name.clone(), v));
+        }
+        (bound, positional, ok)
+    }
+
+    /// Binds positional arguments to the parameters not named, in order; false when there
+    /// are more than those (`given`: how many arguments the call has, for the message).
+    fn bind_positional(
+        &mut self,
+        b: &builtins::Builtin,
+        bound: &mut Vec<(String, Value)>,
+        positional: Vec<Value>,
+        given: usize,
+    ) -> bool {
+        let free: Vec<&crate::ir::schema::FieldSpec> = b
+            .params
+            .iter()
+            .filter(|p| !bound.iter().any(|(k, _)| k == p.name))
+            .collect();
+        let mut ok = true;
+        if positional.len() > free.len() {
+            let extra = &positional[free.len()];
+            self.err(
+                Diagnostic::error(
+                    "bad_call",
+                    format!(
+                        "`{}` takes {} argument{}, {} given",
+                        b.name,
+                        b.params.len(),
+                        if b.params.len() == 1 { "" } else { "s" },
+                        given
+                    ),
+                )
+                .with_label(extra.span, "one too many")
+                .with_help(format!("for example `{}`", call_example(b))),
+            );
+            ok = false;
+        }
+        for (p, v) in free.iter().zip(positional) {
+            bound.push((p.name.to_string(), v));
+        }
+        ok
+    }
+
+    /// Whether every required parameter of `b` is bound; reports the first one missing.
+    fn all_required(
+        &mut self,
+        b: &builtins::Builtin,
+        bound: &[(String, Value)],
+        span: Span,
+    ) -> bool {
+        let Some(p) = b
+            .params
+            .iter()
+            .filter(|p| p.required())
+            .find(|p| !bound.iter().any(|(k, _)| k == p.name))
+        else {
+            return true;
+        };
+        let help = if b.name == "psd" && p.name == "seed" {
+            "add `seed = 2012` (any whole number): the random phases come from it, so the \
+             same seed always gives the same track"
+                .to_string()
+        } else {
+            format!("add `{} = {}`", p.name, p.example)
+        };
+        self.err(
+            Diagnostic::error(
+                "missing_argument",
+                format!("`{}` needs `{}`", b.name, p.name),
+            )
+            .with_label(span, format!("no `{}` given", p.name))
+            .with_help(help),
+        );
+        false
     }
 }
 

@@ -157,100 +157,8 @@ fn geometry_kind(cx: &mut Cx<'_>, c: &Call) -> Option<(GeometryKind, FieldSpans)
         Some(Box::new(g))
     };
     let kind = match c.func {
-        "psd" => {
-            let sp = f
-                .value(cx, &ps::SPECTRUM)
-                .and_then(|v| record(cx, v, "spectrum", "spectrum"))
-                .and_then(|r| spectrum(cx, r));
-            if let Some(sp) = &sp {
-                f.nest("spectrum", &sp.field_spans);
-            }
-            let length = f.quantity(cx, &ps::LENGTH);
-            let b = match f.value(cx, &ps::BAND) {
-                None => Some(Band::default()),
-                Some(v) => band(cx, v, &ps::BAND),
-            };
-            let step = f.quantity(cx, &ps::STEP);
-            let s = f.whole(cx, &ps::SEED);
-            let (length, b, step) = (length?, b?, step?);
-            if 2.0 * step > b.min_wavelength {
-                cx.err(
-                    Diagnostic::error(
-                        "out_of_range",
-                        format!(
-                            "a step of {} m cannot represent wavelengths down to {} m",
-                            crate::units::format_number(step),
-                            crate::units::format_number(b.min_wavelength)
-                        ),
-                    )
-                    .with_label(c.span, "step too coarse for the band")
-                    .with_help(format!(
-                        "the shortest wavelength needs at least two samples: use `step = {} m` or less",
-                        crate::units::format_number(b.min_wavelength / 2.0)
-                    )),
-                );
-                return None;
-            }
-            if length < b.max_wavelength {
-                cx.err(
-                    Diagnostic::error(
-                        "out_of_range",
-                        format!(
-                            "a {} m realisation cannot hold wavelengths up to {} m",
-                            crate::units::format_number(length),
-                            crate::units::format_number(b.max_wavelength)
-                        ),
-                    )
-                    .with_label(c.span, "length shorter than the longest wavelength")
-                    .with_help("make `length` longer or the band's upper end shorter"),
-                );
-                return None;
-            }
-            GeometryKind::Psd {
-                spectrum: sp?,
-                length,
-                band: b,
-                step,
-                seed: s?,
-            }
-        }
-        "wagon" => {
-            let file = f
-                .value(cx, &wg::FILE)
-                .and_then(|v| data_file(cx, v, c.dir.as_deref(), "file"));
-            let channel = match f.value(cx, &wg::CHANNEL) {
-                None => Some("A1".to_string()),
-                Some(v) => string(cx, v, "channel", "\"A1\"").and_then(|s| {
-                    if ["A1", "A2", "Pfeilhöhe"].contains(&s) {
-                        Some(s.to_string())
-                    } else {
-                        cx.err(
-                            Diagnostic::error("out_of_range", format!("unknown wagon channel `{s}`"))
-                                .with_label(v.span, "not a chord channel")
-                                .with_help("the chord channels are \"A1\", \"A2\" (vertical) and \"Pfeilhöhe\" (lateral)"),
-                        );
-                        None
-                    }
-                }),
-            };
-            let ch = f
-                .value(cx, &wg::CHORD)
-                .and_then(|v| chord(cx, v))
-                .map(|(ch, spans)| {
-                    f.nest("chord", &spans);
-                    ch
-                });
-            let b = match f.value(cx, &wg::BAND) {
-                None => Some(Band::default()),
-                Some(v) => band(cx, v, &wg::BAND),
-            };
-            GeometryKind::Wagon {
-                file: file?,
-                channel: channel?,
-                chord: ch?,
-                band: b?,
-            }
-        }
+        "psd" => psd(cx, c, &mut f)?,
+        "wagon" => wagon(cx, c, &mut f)?,
         "excitation" => {
             let file = f
                 .value(cx, &excitation_schema::FILE)
@@ -313,4 +221,102 @@ fn geometry_kind(cx: &mut Cx<'_>, c: &Call) -> Option<(GeometryKind, FieldSpans)
         }
     };
     Some((kind, f.spans()))
+}
+
+/// `psd(…)`: a seeded realisation of a spectrum, whose step and length must hold its band.
+fn psd(cx: &mut Cx<'_>, c: &Call, f: &mut Fields<'_>) -> Option<GeometryKind> {
+    let sp = f
+        .value(cx, &ps::SPECTRUM)
+        .and_then(|v| record(cx, v, "spectrum", "spectrum"))
+        .and_then(|r| spectrum(cx, r));
+    if let Some(sp) = &sp {
+        f.nest("spectrum", &sp.field_spans);
+    }
+    let length = f.quantity(cx, &ps::LENGTH);
+    let b = match f.value(cx, &ps::BAND) {
+        None => Some(Band::default()),
+        Some(v) => band(cx, v, &ps::BAND),
+    };
+    let step = f.quantity(cx, &ps::STEP);
+    let s = f.whole(cx, &ps::SEED);
+    let (length, b, step) = (length?, b?, step?);
+    if 2.0 * step > b.min_wavelength {
+        cx.err(
+            Diagnostic::error(
+                "out_of_range",
+                format!(
+                    "a step of {} m cannot represent wavelengths down to {} m",
+                    crate::units::format_number(step),
+                    crate::units::format_number(b.min_wavelength)
+                ),
+            )
+            .with_label(c.span, "step too coarse for the band")
+            .with_help(format!(
+                "the shortest wavelength needs at least two samples: use `step = {} m` or less",
+                crate::units::format_number(b.min_wavelength / 2.0)
+            )),
+        );
+        return None;
+    }
+    if length < b.max_wavelength {
+        cx.err(
+            Diagnostic::error(
+                "out_of_range",
+                format!(
+                    "a {} m realisation cannot hold wavelengths up to {} m",
+                    crate::units::format_number(length),
+                    crate::units::format_number(b.max_wavelength)
+                ),
+            )
+            .with_label(c.span, "length shorter than the longest wavelength")
+            .with_help("make `length` longer or the band's upper end shorter"),
+        );
+        return None;
+    }
+    Some(GeometryKind::Psd {
+        spectrum: sp?,
+        length,
+        band: b,
+        step,
+        seed: s?,
+    })
+}
+
+/// `wagon(…)`: a recording of a measuring wagon's chord channel.
+fn wagon(cx: &mut Cx<'_>, c: &Call, f: &mut Fields<'_>) -> Option<GeometryKind> {
+    let file = f
+        .value(cx, &wg::FILE)
+        .and_then(|v| data_file(cx, v, c.dir.as_deref(), "file"));
+    let channel = match f.value(cx, &wg::CHANNEL) {
+        None => Some("A1".to_string()),
+        Some(v) => string(cx, v, "channel", "\"A1\"").and_then(|s| {
+            if ["A1", "A2", "Pfeilhöhe"].contains(&s) {
+                Some(s.to_string())
+            } else {
+                cx.err(
+                    Diagnostic::error("out_of_range", format!("unknown wagon channel `{s}`"))
+                        .with_label(v.span, "not a chord channel")
+                        .with_help("the chord channels are \"A1\", \"A2\" (vertical) and \"Pfeilhöhe\" (lateral)"),
+                );
+                None
+            }
+        }),
+    };
+    let ch = f
+        .value(cx, &wg::CHORD)
+        .and_then(|v| chord(cx, v))
+        .map(|(ch, spans)| {
+            f.nest("chord", &spans);
+            ch
+        });
+    let b = match f.value(cx, &wg::BAND) {
+        None => Some(Band::default()),
+        Some(v) => band(cx, v, &wg::BAND),
+    };
+    Some(GeometryKind::Wagon {
+        file: file?,
+        channel: channel?,
+        chord: ch?,
+        band: b?,
+    })
 }

@@ -9,11 +9,11 @@ mod closed_loop;
 mod geometry;
 mod ranges;
 mod scenario;
+#[cfg(test)]
+mod schema_check;
 mod study;
 mod track;
 mod values;
-#[cfg(test)]
-mod schema_check;
 mod vehicle;
 
 pub(crate) use closed_loop::{closed_loop, effect};

@@ -40,7 +40,11 @@ fn agree(schema: &BlockSpec, value: &impl Serialize) {
             .find(|(k, n, _)| *k == kind && *n == f.name)
             .map_or(Some(f.name), |(_, _, s)| *s);
         if let Some(s) = stored {
-            assert!(members.contains(s), "`{kind}.{}` is not stored in the IR struct", f.name);
+            assert!(
+                members.contains(s),
+                "`{kind}.{}` is not stored in the IR struct",
+                f.name
+            );
             declared.insert(s.to_string());
         }
     }
@@ -87,9 +91,7 @@ fn schemas_and_ir_structs_declare_the_same_fields() {
     agree(&body_schema::BLOCK, &v.bodies[0]);
     agree(&wheelset_schema::BLOCK, &v.wheelsets[0]);
     agree(&suspension_schema::BLOCK, &v.suspensions[0]);
-    let spectrum = crate::resolve::check_files(&[concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/stdlib/spectra.dvti"
-    )]);
+    let spectrum =
+        crate::resolve::check_files(&[concat!(env!("CARGO_MANIFEST_DIR"), "/stdlib/spectra.dvti")]);
     agree(&spectrum_schema::BLOCK, &spectrum.modules[0].spectra[0]);
 }

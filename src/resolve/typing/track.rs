@@ -243,12 +243,18 @@ pub(crate) fn printed(cx: &mut Cx<'_>, v: &Value, what: &str) -> Option<PrintedR
             let names = printed::SETS.iter().map(|s| s.name);
             let help = match did_you_mean(name, names.clone()) {
                 Some(h) => format!("did you mean `{h}`?"),
-                None => format!("the printed data sets are {}", names.collect::<Vec<_>>().join(", ")),
+                None => format!(
+                    "the printed data sets are {}",
+                    names.collect::<Vec<_>>().join(", ")
+                ),
             };
             cx.err(
-                Diagnostic::error("unknown_name", format!("the dissertation prints no data set `{name}`"))
-                    .with_label(name_v.span, "not a printed data set")
-                    .with_help(help),
+                Diagnostic::error(
+                    "unknown_name",
+                    format!("the dissertation prints no data set `{name}`"),
+                )
+                .with_label(name_v.span, "not a printed data set")
+                .with_help(help),
             );
             None
         }

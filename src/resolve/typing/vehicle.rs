@@ -290,38 +290,50 @@ fn contact(cx: &mut Cx<'_>, v: &Value) -> Option<(Contact, FieldSpans)> {
     }
 }
 
-/// A `vehicle` block.
-pub(crate) fn vehicle(cx: &mut Cx<'_>, rec: &Record) -> Option<Vehicle> {
-    let mut bodies = Vec::new();
-    let mut wheelsets = Vec::new();
-    let mut raw_susp = Vec::new();
-    let mut contact_law = Some(Contact::default());
-    let mut ok = true;
-    // The vehicle's fields are its parts (by name) and `contact` with its arguments.
-    let mut field_spans = FieldSpans::new();
+/// A vehicle's parts as read, before their links are checked.
+struct Parts {
+    bodies: Vec<Body>,
+    wheelsets: Vec<(Wheelset, Span)>,
+    suspensions: Vec<RawSuspension>,
+    contact: Option<Contact>,
+    field_spans: FieldSpans,
+    ok: bool,
+}
+
+/// The vehicle's fields: its parts (by name) and `contact` with its arguments.
+fn parts(cx: &mut Cx<'_>, rec: &Record) -> Parts {
+    let mut p = Parts {
+        bodies: Vec::new(),
+        wheelsets: Vec::new(),
+        suspensions: Vec::new(),
+        contact: Some(Contact::default()),
+        field_spans: FieldSpans::new(),
+        ok: true,
+    };
     for field in &rec.fields {
-        field_spans.insert(field.key.clone(), field.value.span);
+        p.field_spans.insert(field.key.clone(), field.value.span);
         match &field.value.kind {
             VKind::Record(r) if r.kind == "body" => match body(cx, r) {
-                Some(b) => bodies.push(b),
-                None => ok = false,
+                Some(b) => p.bodies.push(b),
+                None => p.ok = false,
             },
             VKind::Record(r) if r.kind == "wheelset" => match wheelset(cx, r) {
-                Some(w) => wheelsets.push(w),
-                None => ok = false,
+                Some(w) => p.wheelsets.push(w),
+                None => p.ok = false,
             },
             VKind::Record(r) if r.kind == "suspension" => match suspension(cx, r) {
-                Some(s) => raw_susp.push(s),
-                None => ok = false,
+                Some(s) => p.suspensions.push(s),
+                None => p.ok = false,
             },
             _ if field.key == "contact" => {
-                contact_law = contact(cx, &field.value).map(|(c, spans)| {
-                    field_spans.nest("contact", &spans);
+                let spans = &mut p.field_spans;
+                p.contact = contact(cx, &field.value).map(|(c, nested)| {
+                    spans.nest("contact", &nested);
                     c
                 });
-                ok &= contact_law.is_some();
+                p.ok &= p.contact.is_some();
             }
-            VKind::Error => ok = false,
+            VKind::Error => p.ok = false,
             _ => {
                 let help = match did_you_mean(&field.key, ["contact"]) {
                     Some(h) => format!("did you mean `{h}`?"),
@@ -338,29 +350,21 @@ pub(crate) fn vehicle(cx: &mut Cx<'_>, rec: &Record) -> Option<Vehicle> {
                     .with_label(field.key_span, "unknown here")
                     .with_help(help),
                 );
-                ok = false;
+                p.ok = false;
             }
         }
     }
-    if bodies.is_empty() || wheelsets.is_empty() {
-        cx.err(
-            Diagnostic::error(
-                "missing_field",
-                format!(
-                    "{} needs at least one body and one wheelset",
-                    rec.describe()
-                ),
-            )
-            .with_label(rec.span, "incomplete vehicle")
-            .with_help("add `body car_body { … }` and `wheelset ws1 { … }` blocks"),
-        );
-        return None;
-    }
-    let body_names: Vec<&str> = bodies.iter().map(|b| b.name.as_str()).collect();
+    p
+}
+
+/// Whether every carrier, `upper` and `lower` names a part of the vehicle (and no element
+/// connects a part to itself).
+fn names_resolve(cx: &mut Cx<'_>, rec: &Record, p: &Parts) -> bool {
+    let body_names: Vec<&str> = p.bodies.iter().map(|b| b.name.as_str()).collect();
     let all_names: Vec<&str> = body_names
         .iter()
         .copied()
-        .chain(wheelsets.iter().map(|(w, _)| w.name.as_str()))
+        .chain(p.wheelsets.iter().map(|(w, _)| w.name.as_str()))
         .collect();
     let unknown = |cx: &mut Cx<'_>, name: &str, span: Span, what: &str, pool: &[&str]| {
         let help = match did_you_mean(name, pool.iter().copied()) {
@@ -376,13 +380,14 @@ pub(crate) fn vehicle(cx: &mut Cx<'_>, rec: &Record) -> Option<Vehicle> {
             .with_help(help),
         );
     };
-    for (w, span) in &wheelsets {
+    let mut ok = true;
+    for (w, span) in &p.wheelsets {
         if !body_names.contains(&w.carrier.as_str()) {
             unknown(cx, &w.carrier, *span, "body", &body_names);
             ok = false;
         }
     }
-    for r in &raw_susp {
+    for r in &p.suspensions {
         if !body_names.contains(&r.s.upper.as_str()) {
             unknown(cx, &r.s.upper, r.upper_span, "body", &body_names);
             ok = false;
@@ -405,32 +410,34 @@ pub(crate) fn vehicle(cx: &mut Cx<'_>, rec: &Record) -> Option<Vehicle> {
             ok = false;
         }
     }
-    if !ok {
-        return None;
-    }
-    // Every body and wheelset must hang on something, and everything must reach a wheelset.
+    ok
+}
+
+/// Whether every body and wheelset hangs on some suspension element.
+fn all_attached(cx: &mut Cx<'_>, p: &Parts) -> bool {
     let mut linked: BTreeSet<&str> = BTreeSet::new();
-    for r in &raw_susp {
+    for r in &p.suspensions {
         linked.insert(&r.s.upper);
         linked.insert(&r.s.lower);
     }
-    let decls: Vec<(&str, Span, &str)> = bodies
+    let decls = p
+        .bodies
         .iter()
         .map(|b| (b.name.as_str(), b.span, "body"))
         .chain(
-            wheelsets
+            p.wheelsets
                 .iter()
                 .map(|(w, _)| (w.name.as_str(), w.span, "wheelset")),
-        )
-        .collect();
-    for (name, span, what) in &decls {
+        );
+    let mut ok = true;
+    for (name, span, what) in decls {
         if !linked.contains(name) {
             cx.err(
                 Diagnostic::error(
                     "unconnected_body",
                     format!("{what} `{name}` is connected to nothing"),
                 )
-                .with_label(*span, "no suspension element attaches to it")
+                .with_label(span, "no suspension element attaches to it")
                 .with_help(format!(
                     "add a `suspension` block with `upper = {name}` or `lower = {name}`, or remove the {what}"
                 )),
@@ -438,13 +445,15 @@ pub(crate) fn vehicle(cx: &mut Cx<'_>, rec: &Record) -> Option<Vehicle> {
             ok = false;
         }
     }
-    if !ok {
-        return None;
-    }
-    let mut reached: BTreeSet<&str> = wheelsets.iter().map(|(w, _)| w.name.as_str()).collect();
+    ok
+}
+
+/// Whether every body reaches a wheelset through a chain of suspensions.
+fn all_carried(cx: &mut Cx<'_>, p: &Parts) -> bool {
+    let mut reached: BTreeSet<&str> = p.wheelsets.iter().map(|(w, _)| w.name.as_str()).collect();
     loop {
         let before = reached.len();
-        for r in &raw_susp {
+        for r in &p.suspensions {
             if reached.contains(r.s.lower.as_str()) {
                 reached.insert(&r.s.upper);
             }
@@ -453,7 +462,8 @@ pub(crate) fn vehicle(cx: &mut Cx<'_>, rec: &Record) -> Option<Vehicle> {
             break;
         }
     }
-    for b in &bodies {
+    let mut ok = true;
+    for b in &p.bodies {
         if !reached.contains(b.name.as_str()) {
             cx.err(
                 Diagnostic::error(
@@ -471,16 +481,37 @@ pub(crate) fn vehicle(cx: &mut Cx<'_>, rec: &Record) -> Option<Vehicle> {
             ok = false;
         }
     }
-    if !ok {
+    ok
+}
+
+/// A `vehicle` block.
+pub(crate) fn vehicle(cx: &mut Cx<'_>, rec: &Record) -> Option<Vehicle> {
+    let p = parts(cx, rec);
+    if p.bodies.is_empty() || p.wheelsets.is_empty() {
+        cx.err(
+            Diagnostic::error(
+                "missing_field",
+                format!(
+                    "{} needs at least one body and one wheelset",
+                    rec.describe()
+                ),
+            )
+            .with_label(rec.span, "incomplete vehicle")
+            .with_help("add `body car_body { … }` and `wheelset ws1 { … }` blocks"),
+        );
+        return None;
+    }
+    // Each check reports all it finds; a later one only runs on a vehicle the earlier passed.
+    if !(names_resolve(cx, rec, &p) && p.ok) || !all_attached(cx, &p) || !all_carried(cx, &p) {
         return None;
     }
     Some(Vehicle {
         name: rec.name.clone().unwrap_or_default(),
-        bodies,
-        wheelsets: wheelsets.into_iter().map(|(w, _)| w).collect(),
-        suspensions: raw_susp.into_iter().map(|r| r.s).collect(),
-        contact: contact_law?,
+        bodies: p.bodies,
+        wheelsets: p.wheelsets.into_iter().map(|(w, _)| w).collect(),
+        suspensions: p.suspensions.into_iter().map(|r| r.s).collect(),
+        contact: p.contact?,
         span: decl_span(rec),
-        field_spans,
+        field_spans: p.field_spans,
     })
 }
