@@ -502,7 +502,8 @@ pub(crate) fn vehicle(cx: &mut Cx<'_>, rec: &Record) -> Option<Vehicle> {
         return None;
     }
     // Each check reports all it finds; a later one only runs on a vehicle the earlier passed.
-    if !(names_resolve(cx, rec, &p) && p.ok) || !all_attached(cx, &p) || !all_carried(cx, &p) {
+    let linked = names_resolve(cx, rec, &p) && p.ok;
+    if !(linked && all_attached(cx, &p) && all_carried(cx, &p)) {
         return None;
     }
     Some(Vehicle {
