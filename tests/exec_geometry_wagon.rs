@@ -91,7 +91,7 @@ fn wagon_geometry(path: &Path, channel: &str, chord: (f64, f64), band: Band) -> 
                 from_root: "wagon.csv".into(),
                 span: Span::default(),
             },
-            channel: channel.into(),
+            channel: dvti::ir::schema::Symbolic::from_name(channel).expect("a chord channel"),
             chord: Chord {
                 behind: chord.0,
                 ahead: chord.1,

@@ -19,9 +19,8 @@ mod provenance;
 pub mod report;
 
 use super::{check_finite, ExecError, StageCtx};
-use crate::data::wagon::WagonChannel;
 use crate::diag::Diagnostic;
-use crate::ir::{Band, Geometry, GeometryKind, Spectrum};
+use crate::ir::{Band, ChordChannel, Geometry, GeometryKind, Spectrum};
 use crate::report::format::significant;
 use crate::syntax::Span;
 use dvti_signal::{
@@ -228,7 +227,7 @@ fn eval(
             channel,
             chord,
             band,
-        } => files::wagon(file, channel, chord, band, span, ctx, steps),
+        } => files::wagon(file, *channel, chord, band, span, ctx, steps),
         GeometryKind::Excitation { file } => files::excitation(file, span, ctx, steps),
         GeometryKind::ScaleSd { source, sd } => {
             let p = eval(source, ctx, steps)?;
@@ -467,7 +466,7 @@ fn sum(parts: &[Profile], span: Span) -> Result<(Profile, bool), ExecError> {
 pub fn direction_of(g: &Geometry) -> Direction {
     match &g.kind {
         GeometryKind::Wagon { channel, .. } => {
-            if WagonChannel::from_name(channel) == Some(WagonChannel::Pfeilhoehe) {
+            if *channel == ChordChannel::Pfeilhoehe {
                 Direction::Lateral
             } else {
                 Direction::Vertical

@@ -1,12 +1,12 @@
 //! Vertical track geometry (irregularity) sources and spectra.
 
 use super::schema::ranges::{r, IRREGULARITY_SD, NONE};
-use super::schema::{FieldSpec, Limit, Range};
+use super::schema::{FieldSpec, Limit, Range, Symbolic};
 use super::DataFile;
 use super::FieldSpans;
 use crate::syntax::Span;
 use crate::units::Dim;
-use serde::Serialize;
+use serde::{Serialize, Serializer};
 
 crate::schema! {
     /// Fields of `spectrum` blocks.
@@ -52,6 +52,30 @@ crate::schema! {
             .default_num(0.01, "0.01 m").doc("sample spacing (two samples per shortest wavelength)")
             .range(r(1e-4, 10.0, "m", 1.0, "irregularity is sampled every 0.01–0.25 m"));
         SEED = FieldSpec::count("seed", 0).example("2012").doc("seed of the random phases (required)");
+    }
+}
+
+/// The chord channels of a wagon export a geometry source can read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ChordChannel {
+    /// `A1`: vertical chord measure, left rail.
+    A1,
+    /// `A2`: vertical chord measure, right rail.
+    A2,
+    /// `Pfeilhöhe`: horizontal versine (lateral).
+    Pfeilhoehe,
+}
+
+crate::symbols!(ChordChannel {
+    "A1" => A1,
+    "A2" => A2,
+    "Pfeilhöhe" => Pfeilhoehe,
+});
+
+impl Serialize for ChordChannel {
+    /// As the column name the scenario writes (`"A1"`).
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.symbol())
     }
 }
 
@@ -203,8 +227,8 @@ pub enum GeometryKind {
     Wagon {
         /// The export file.
         file: DataFile,
-        /// The column (`A1`, `A2`, `Pfeilhöhe`).
-        channel: String,
+        /// The column.
+        channel: ChordChannel,
         /// The chord of that column.
         chord: Chord,
         /// Wavelength band, m.

@@ -9,4 +9,5 @@ mod budget;
 mod bundle;
 mod campaign;
 mod display;
+mod reference;
 mod values;

@@ -13,7 +13,8 @@ use crate::data::excitation::{parse_excitation, ExcitationFile, LengthUnit};
 use crate::data::wagon::{read_wagon, WagonChannel, WagonData};
 use crate::data::{DataError, DataErrorKind, SourceText};
 use crate::exec::{ExecError, StageCtx};
-use crate::ir::{Band, Chord, DataFile};
+use crate::ir::schema::Symbolic;
+use crate::ir::{Band, Chord, ChordChannel, DataFile};
 use crate::report::format::significant;
 use crate::syntax::Span;
 use dvti_signal::{
@@ -145,24 +146,19 @@ pub(crate) fn read_excitation_file(file: &DataFile) -> Result<(ExcitationFile, f
 /// A track-recording-wagon chord channel, inverted to absolute geometry and band-limited.
 pub(super) fn wagon(
     file: &DataFile,
-    channel: &str,
+    channel: ChordChannel,
     chord: &Chord,
     band: &Band,
     span: Span,
     ctx: &mut StageCtx,
     steps: &mut Vec<SourceStep>,
 ) -> Result<Profile, ExecError> {
-    let ch = match WagonChannel::from_name(channel) {
-        Some(c @ (WagonChannel::A1 | WagonChannel::A2 | WagonChannel::Pfeilhoehe)) => c,
-        _ => {
-            return Err(ExecError::at(
-                span,
-                "unknown_channel",
-                format!("`{channel}` is not a chord channel of the wagon export"),
-                "the chord channels are \"A1\", \"A2\" (vertical) and \"Pfeilhöhe\" (lateral)",
-            ))
-        }
+    let ch = match channel {
+        ChordChannel::A1 => WagonChannel::A1,
+        ChordChannel::A2 => WagonChannel::A2,
+        ChordChannel::Pfeilhoehe => WagonChannel::Pfeilhoehe,
     };
+    let channel = channel.symbol();
     let (data, step) = read_wagon_file(file)?;
     ctx.input(&file.written, &file.path);
     let what = format!("geometry `wagon` ({channel} of `{}`)", file.written);

@@ -18,11 +18,8 @@ pub fn begin(kind: &str) -> String {
 fn value_of(f: &FieldSpec) -> String {
     let one = match f.kind {
         Kind::Quantity { dim, limit } => {
-            let what = if dim.is_none() {
-                "plain number".to_string()
-            } else {
-                format!("{} ({})", dim.describe(), dim.si_unit())
-            };
+            // "stiffness (N/m)", "plain number".
+            let what = dim.describe();
             match limit {
                 Limit::Any => what,
                 Limit::Positive => format!("{what}, > 0"),

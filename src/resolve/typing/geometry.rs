@@ -4,11 +4,12 @@
 use super::{data_file, decl_span, list, record, spec_num, string, Cx, Fields};
 use crate::diag::Diagnostic;
 use crate::ir::schema::FieldSpec;
+use crate::ir::schema::Symbolic;
 use crate::ir::{
     chord_schema as ch, cut_schema, excitation_schema, psd_schema as ps, ramp_schema,
     scale_sd_schema, spectrum_schema as sp, sum_schema, wagon_schema as wg,
 };
-use crate::ir::{Band, Chord, FieldSpans, Geometry, GeometryKind, Spectrum};
+use crate::ir::{Band, Chord, ChordChannel, FieldSpans, Geometry, GeometryKind, Spectrum};
 use crate::resolve::value::{Call, Record, VKind, Value};
 
 /// A `spectrum` block (ORE B176 / ERRI form).
@@ -288,10 +289,10 @@ fn wagon(cx: &mut Cx<'_>, c: &Call, f: &mut Fields<'_>) -> Option<GeometryKind> 
         .value(cx, &wg::FILE)
         .and_then(|v| data_file(cx, v, c.dir.as_deref(), "file"));
     let channel = match f.value(cx, &wg::CHANNEL) {
-        None => Some("A1".to_string()),
+        None => Some(ChordChannel::A1),
         Some(v) => string(cx, v, "channel", "\"A1\"").and_then(|s| {
-            if ["A1", "A2", "Pfeilhöhe"].contains(&s) {
-                Some(s.to_string())
+            if let Some(c) = ChordChannel::from_name(s) {
+                Some(c)
             } else {
                 cx.err(
                     Diagnostic::error("out_of_range", format!("unknown wagon channel `{s}`"))

@@ -59,18 +59,47 @@ fn agree(schema: &BlockSpec, value: &impl Serialize) {
 const SOURCE: &str = r#"
 use stdlib.vehicles.locomotive_bobo
 use stdlib.spectra.erri_low_vertical
-rail r { youngs_modulus = 210000 N/mm^2  second_moment = 3038 cm^4  mass_per_length = 60.21 kg/m
-  area = 76.70 cm^2  shear_modulus = 80770 N/mm^2  shear_coefficient = 0.4 }
-pad p { stiffness = 300 kN/mm  damping = 50 kN*s/m }
-sleeper s { mass = 150 kg  area = 273000 mm^2 }
+rail r {
+  youngs_modulus = 210000 N/mm^2
+  second_moment = 3038 cm^4
+  mass_per_length = 60.21 kg/m
+  area = 76.70 cm^2
+  shear_modulus = 80770 N/mm^2
+  shear_coefficient = 0.4
+}
+pad p {
+  stiffness = 300 kN/mm
+  damping = 50 kN*s/m
+}
+sleeper s {
+  mass = 150 kg
+  area = 273000 mm^2
+}
 track t {
-  rail = r  spacing = 600 mm  seats = 40  boundary_seats = 2  pad = p  sleeper = s
-  ballast { stiffness = 150 kN/mm  damping = 58.8 kN*s/m  mass = 400 kg }
-  mesh { elements_per_bay = 4  theory = timoshenko }
+  rail = r
+  spacing = 600 mm
+  seats = 40
+  boundary_seats = 2
+  pad = p
+  sleeper = s
+  ballast {
+    stiffness = 150 kN/mm
+    damping = 58.8 kN*s/m
+    mass = 400 kg
+  }
+  mesh {
+    elements_per_bay = 4
+    theory = timoshenko
+  }
   overhang = 1.2 m
 }
-scenario sc { vehicle = locomotive_bobo  track = t  speed = 160 km/h  run_length = 50 m
-  geometry = psd(erri_low_vertical, length = 100 m, seed = 1) }
+scenario sc {
+  vehicle = locomotive_bobo
+  track = t
+  speed = 160 km/h
+  run_length = 50 m
+  geometry = psd(erri_low_vertical, length = 100 m, seed = 1)
+}
 "#;
 
 #[test]
