@@ -171,3 +171,38 @@ impl Serialize for PrintedReference {
         s.serialize_str(self.set.name)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every printed set is named where a scenario finds it: bound in stdlib/thesis.dvti and
+    /// listed in the docs of `printed(…)`; each at a distinct name.
+    #[test]
+    fn every_set_is_bound_in_the_stdlib_and_documented() {
+        let stdlib =
+            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/stdlib/thesis.dvti"))
+                .expect("stdlib/thesis.dvti");
+        let doc = crate::ir::printed_schema::SET.doc;
+        for s in SETS {
+            let binding = format!("let {} = printed(\"{}\")", s.name, s.name);
+            assert!(stdlib.contains(&binding), "thesis.dvti lacks `{binding}`");
+            assert!(doc.contains(&format!("`{}`", s.name)), "{doc}");
+            assert_eq!(set(s.name), Some(s));
+        }
+        assert_eq!(SETS.iter().filter(|s| s.calibration_case).count(), 1);
+    }
+
+    #[test]
+    fn a_set_is_printed_at_its_wheel_load_only() {
+        let s = set("section4_inside").expect("the calibration case");
+        assert!(s.at_load(Some(85e3)));
+        assert!(!s.at_load(Some(100e3)) && !s.at_load(None));
+        assert_eq!(
+            s.table17(Some(85e3), Population::NoMat).map(|r| r.0),
+            Some(23)
+        );
+        assert_eq!(s.table17(Some(100e3), Population::NoMat), None);
+        assert_eq!(s.table17(Some(85e3), Population::All), None);
+    }
+}

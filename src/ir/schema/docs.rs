@@ -34,7 +34,14 @@ fn value_of(f: &FieldSpec) -> String {
             .collect::<Vec<_>>()
             .join(" \\| "),
         Kind::Text => "string".to_string(),
-        Kind::Block(k) => format!("a `{k}` block or reference"),
+        Kind::Block(k) => {
+            let article = if k.starts_with(['a', 'e', 'i', 'o', 'u']) {
+                "an"
+            } else {
+                "a"
+            };
+            format!("{article} `{k}` block or reference")
+        }
         Kind::Other(what) => what.to_string(),
     };
     if f.list {
