@@ -49,7 +49,7 @@ fn table17(track: &Track) -> (Vec<String>, Table) {
 fn printed_rows(t: &Table) -> usize {
     t.rows
         .iter()
-        .filter(|r| r.get(3) == Some(&Cell::text("printed")))
+        .filter(|r| r.get(3) == Some(&Cell::text("dissertation (printed)")))
         .count()
 }
 
@@ -78,7 +78,7 @@ fn a_renamed_file_is_compared_with_the_set_it_declares() {
     let printed: Vec<&Vec<Cell>> = table
         .rows
         .iter()
-        .filter(|r| r[3] == Cell::text("printed"))
+        .filter(|r| r[3] == Cell::text("dissertation (printed)"))
         .collect();
     assert!(
         printed
@@ -126,7 +126,7 @@ fn errors(extra: &str) -> String {
 fn a_wrong_reference_is_refused_with_help() {
     let out = errors(", reference = 3");
     assert!(out.contains("must be printed values"), "{out}");
-    assert!(out.contains("reference = thesis.section4_inside"), "{out}");
+    assert!(out.contains("thesis.section4_inside"), "{out}");
     let out = errors(", reference = printed(\"section4_insde\")");
     assert!(out.contains("did you mean `section4_inside`"), "{out}");
     let out = errors(", reference = thesis.section4_insde");
