@@ -22,9 +22,8 @@ pub(crate) mod files;
 
 use super::estimate::{self, Env, Estimate};
 use super::{check_finite, Exec, ExecError, StageCtx};
-use crate::data::wagon::WagonChannel;
 use crate::format::significant;
-use crate::ir::{Band, Geometry, GeometryKind, Spectrum};
+use crate::ir::{Band, ChordChannel, Geometry, GeometryKind, Spectrum};
 use crate::syntax::Span;
 use dvti_signal::{
     cut, ramp_in, scale_to_sd, synthesize, Direction, ErriPsd, Profile, ReconstructParams,
@@ -340,7 +339,7 @@ fn eval(
             channel,
             chord,
             band,
-        } => files::wagon(file, channel, chord, band, span, ctx, steps),
+        } => files::wagon(file, *channel, chord, band, span, ctx, steps),
         GeometryKind::Excitation { file } => files::excitation(file, span, ctx, steps),
         GeometryKind::ScaleSd { source, sd } => {
             let p = eval(source, ctx, steps)?;
@@ -504,7 +503,7 @@ fn psd(
 pub fn direction_of(g: &Geometry) -> Direction {
     match &g.kind {
         GeometryKind::Wagon { channel, .. } => {
-            if WagonChannel::from_name(channel) == Some(WagonChannel::Pfeilhoehe) {
+            if *channel == ChordChannel::Pfeilhoehe {
                 Direction::Lateral
             } else {
                 Direction::Vertical

@@ -10,4 +10,5 @@ mod bundle;
 mod campaign;
 mod display;
 mod graph;
+mod reference;
 mod values;

@@ -1,38 +1,23 @@
 //! `vehicle` blocks: bodies, wheelsets, suspension elements, contact.
 
-use super::{decl_span, num_list, Cx, Fields, Limit};
+use super::{decl_span, Cx, Fields};
 use crate::diag::{did_you_mean, Diagnostic};
+use crate::ir::{
+    body_schema as bo, curve_schema as cu, hertz_schema as hz, linear_contact_schema as lc,
+    suspension_schema as su, wheelset_schema as ws,
+};
 use crate::ir::{Body, Contact, FieldSpans, Suspension, SuspensionLaw, Vehicle, Wheelset};
 use crate::resolve::value::{Record, VKind, Value};
 use crate::syntax::Span;
-use crate::units::Dim;
 use std::collections::BTreeSet;
 
 fn body(cx: &mut Cx<'_>, rec: &Record) -> Option<Body> {
-    let mut f = Fields::new(rec);
-    let m = f.req_num(cx, "mass", Dim::MASS, Limit::Positive, "48000 kg");
-    let iyy = f.req_num(
-        cx,
-        "pitch_inertia",
-        Dim::INERTIA,
-        Limit::Positive,
-        "2397000 kg*m^2",
-    );
-    let ixx = f.opt_num(
-        cx,
-        "roll_inertia",
-        Dim::INERTIA,
-        Limit::Positive,
-        "89998 kg*m^2",
-    );
-    let izz = f.opt_num(
-        cx,
-        "yaw_inertia",
-        Dim::INERTIA,
-        Limit::Positive,
-        "2397000 kg*m^2",
-    );
-    let x = f.num_or(cx, "x", Dim::LENGTH, Limit::Any, "0 m", 0.0);
+    let mut f = Fields::of(rec, &bo::BLOCK);
+    let m = f.quantity(cx, &bo::MASS);
+    let iyy = f.quantity(cx, &bo::PITCH_INERTIA);
+    let ixx = f.quantity_opt(cx, &bo::ROLL_INERTIA);
+    let izz = f.quantity_opt(cx, &bo::YAW_INERTIA);
+    let x = f.quantity(cx, &bo::X);
     let field_spans = f.finish(cx);
     Some(Body {
         name: rec.name.clone().unwrap_or_default(),
@@ -69,15 +54,15 @@ fn reference<'v>(cx: &mut Cx<'_>, v: &'v Value, what: &str) -> Option<(&'v str, 
 }
 
 fn wheelset(cx: &mut Cx<'_>, rec: &Record) -> Option<(Wheelset, Span)> {
-    let mut f = Fields::new(rec);
-    let m = f.req_num(cx, "mass", Dim::MASS, Limit::Positive, "1500 kg");
-    let x = f.req_num(cx, "x", Dim::LENGTH, Limit::Any, "6.45 m");
-    let r = f.opt_num(cx, "wheel_radius", Dim::LENGTH, Limit::Positive, "0.575 m");
-    let d = f.opt_num(cx, "wheel_diameter", Dim::LENGTH, Limit::Positive, "1.15 m");
+    let mut f = Fields::of(rec, &ws::BLOCK);
+    let m = f.quantity(cx, &ws::MASS);
+    let x = f.quantity(cx, &ws::X);
+    let r = f.quantity_opt(cx, &ws::WHEEL_RADIUS);
+    let d = f.quantity_opt(cx, &ws::WHEEL_DIAMETER);
     let carrier = f
-        .req(cx, "carrier", "bogie_front")
+        .value(cx, &ws::CARRIER)
         .and_then(|v| reference(cx, v, "carrier"));
-    let wheels = f.count_or(cx, "wheels", 1, 2);
+    let wheels = f.whole(cx, &ws::WHEELS);
     let field_spans = f.finish(cx);
     let radius = match (r?, d?) {
         (Some(r), None) => r,
@@ -142,12 +127,8 @@ fn curve(cx: &mut Cx<'_>, v: &Value) -> Option<(Vec<f64>, Vec<f64>)> {
     };
     let rec = c.as_record();
     let mut f = Fields::new(&rec);
-    let vel = f
-        .req(cx, "velocity", "[0 m/s, 0.1 m/s]")
-        .and_then(|x| num_list(cx, x, Dim::SPEED, Limit::Any, "velocity", "0.1 m/s"));
-    let force = f
-        .req(cx, "force", "[0 kN, 2 kN]")
-        .and_then(|x| num_list(cx, x, Dim::FORCE, Limit::Any, "force", "2 kN"));
+    let vel = f.quantities(cx, &cu::VELOCITY);
+    let force = f.quantities(cx, &cu::FORCE);
     let (vel, force) = (vel?, force?);
     if vel.len() != force.len() || vel.len() < 2 {
         cx.err(
@@ -183,31 +164,19 @@ struct RawSuspension {
 }
 
 fn suspension(cx: &mut Cx<'_>, rec: &Record) -> Option<RawSuspension> {
-    let mut f = Fields::new(rec);
+    let mut f = Fields::of(rec, &su::BLOCK);
     let upper = f
-        .req(cx, "upper", "car_body")
+        .value(cx, &su::UPPER)
         .and_then(|v| reference(cx, v, "upper"));
     let lower = f
-        .req(cx, "lower", "bogie_front")
+        .value(cx, &su::LOWER)
         .and_then(|v| reference(cx, v, "lower"));
-    let x = f.req_num(cx, "x", Dim::LENGTH, Limit::Any, "4.95 m");
-    let n = f.count_or(cx, "count", 1, 1);
-    let k = f.opt_num(
-        cx,
-        "stiffness",
-        Dim::STIFFNESS,
-        Limit::NonNegative,
-        "8.91e6 N/m",
-    );
-    let c = f.opt_num(cx, "damping", Dim::DAMPING, Limit::Positive, "4.5e4 N*s/m");
-    let km = f.opt_num(
-        cx,
-        "mounting_stiffness",
-        Dim::STIFFNESS,
-        Limit::Positive,
-        "6.0e6 N/m",
-    );
-    let cv = match f.opt("damper_curve") {
+    let x = f.quantity(cx, &su::X);
+    let n = f.whole(cx, &su::COUNT);
+    let k = f.quantity_opt(cx, &su::STIFFNESS);
+    let c = f.quantity_opt(cx, &su::DAMPING);
+    let km = f.quantity_opt(cx, &su::MOUNTING_STIFFNESS);
+    let cv = match f.value(cx, &su::DAMPER_CURVE) {
         None => Some(None),
         Some(v) => curve(cx, v).map(Some),
     };
@@ -308,69 +277,63 @@ fn contact(cx: &mut Cx<'_>, v: &Value) -> Option<(Contact, FieldSpans)> {
     let rec = c.as_record();
     let mut f = Fields::new(&rec);
     if c.func == "hertz" {
-        // THESIS.md: G = 3.86·R^(−0.115)·10⁻⁸ m/N^(2/3) for a worn profile.
-        let g = f.num_or(
-            cx,
-            "coefficient",
-            Dim::NONE,
-            Limit::Positive,
-            "3.86e-8",
-            3.86e-8,
-        );
-        let e = f.num_or(
-            cx,
-            "radius_exponent",
-            Dim::NONE,
-            Limit::Any,
-            "-0.115",
-            -0.115,
-        );
+        let g = f.quantity(cx, &hz::COEFFICIENT);
+        let e = f.quantity(cx, &hz::RADIUS_EXPONENT);
         let c = Contact::Hertz {
             coefficient: g?,
             radius_exponent: e?,
         };
         Some((c, f.spans()))
     } else {
-        let k = f.req_num(cx, "stiffness", Dim::STIFFNESS, Limit::Positive, "1.4 GN/m");
+        let k = f.quantity(cx, &lc::STIFFNESS);
         Some((Contact::Linear { stiffness: k? }, f.spans()))
     }
 }
 
-/// A `vehicle` block.
-pub(crate) fn vehicle(cx: &mut Cx<'_>, rec: &Record) -> Option<Vehicle> {
-    let mut bodies = Vec::new();
-    let mut wheelsets = Vec::new();
-    let mut raw_susp = Vec::new();
-    let mut contact_law = Some(Contact::Hertz {
-        coefficient: 3.86e-8,
-        radius_exponent: -0.115,
-    });
-    let mut ok = true;
-    // The vehicle's fields are its parts (by name) and `contact` with its arguments.
-    let mut field_spans = FieldSpans::new();
+/// A vehicle's parts as read, before their links are checked.
+struct Parts {
+    bodies: Vec<Body>,
+    wheelsets: Vec<(Wheelset, Span)>,
+    suspensions: Vec<RawSuspension>,
+    contact: Option<Contact>,
+    field_spans: FieldSpans,
+    ok: bool,
+}
+
+/// The vehicle's fields: its parts (by name) and `contact` with its arguments.
+fn parts(cx: &mut Cx<'_>, rec: &Record) -> Parts {
+    let mut p = Parts {
+        bodies: Vec::new(),
+        wheelsets: Vec::new(),
+        suspensions: Vec::new(),
+        contact: Some(Contact::default()),
+        field_spans: FieldSpans::new(),
+        ok: true,
+    };
     for field in &rec.fields {
-        field_spans.insert(field.key.clone(), field.value.span);
+        p.field_spans.insert(field.key.clone(), field.value.span);
         match &field.value.kind {
             VKind::Record(r) if r.kind == "body" => match body(cx, r) {
-                Some(b) => bodies.push(b),
-                None => ok = false,
+                Some(b) => p.bodies.push(b),
+                None => p.ok = false,
             },
             VKind::Record(r) if r.kind == "wheelset" => match wheelset(cx, r) {
-                Some(w) => wheelsets.push(w),
-                None => ok = false,
+                Some(w) => p.wheelsets.push(w),
+                None => p.ok = false,
             },
             VKind::Record(r) if r.kind == "suspension" => match suspension(cx, r) {
-                Some(s) => raw_susp.push(s),
-                None => ok = false,
+                Some(s) => p.suspensions.push(s),
+                None => p.ok = false,
             },
             _ if field.key == "contact" => {
-                contact_law = contact(cx, &field.value).map(|(c, spans)| {
-                    field_spans.nest("contact", &spans);
+                let spans = &mut p.field_spans;
+                p.contact = contact(cx, &field.value).map(|(c, nested)| {
+                    spans.nest("contact", &nested);
                     c
                 });
-                ok &= contact_law.is_some();
+                p.ok &= p.contact.is_some();
             }
-            VKind::Error => ok = false,
+            VKind::Error => p.ok = false,
             _ => {
                 let help = match did_you_mean(&field.key, ["contact"]) {
                     Some(h) => format!("did you mean `{h}`?"),
@@ -387,29 +350,21 @@ pub(crate) fn vehicle(cx: &mut Cx<'_>, rec: &Record) -> Option<Vehicle> {
                     .with_label(field.key_span, "unknown here")
                     .with_help(help),
                 );
-                ok = false;
+                p.ok = false;
             }
         }
     }
-    if bodies.is_empty() || wheelsets.is_empty() {
-        cx.err(
-            Diagnostic::error(
-                "missing_field",
-                format!(
-                    "{} needs at least one body and one wheelset",
-                    rec.describe()
-                ),
-            )
-            .with_label(rec.span, "incomplete vehicle")
-            .with_help("add `body car_body { … }` and `wheelset ws1 { … }` blocks"),
-        );
-        return None;
-    }
-    let body_names: Vec<&str> = bodies.iter().map(|b| b.name.as_str()).collect();
+    p
+}
+
+/// Whether every carrier, `upper` and `lower` names a part of the vehicle (and no element
+/// connects a part to itself).
+fn names_resolve(cx: &mut Cx<'_>, rec: &Record, p: &Parts) -> bool {
+    let body_names: Vec<&str> = p.bodies.iter().map(|b| b.name.as_str()).collect();
     let all_names: Vec<&str> = body_names
         .iter()
         .copied()
-        .chain(wheelsets.iter().map(|(w, _)| w.name.as_str()))
+        .chain(p.wheelsets.iter().map(|(w, _)| w.name.as_str()))
         .collect();
     let unknown = |cx: &mut Cx<'_>, name: &str, span: Span, what: &str, pool: &[&str]| {
         let help = match did_you_mean(name, pool.iter().copied()) {
@@ -425,13 +380,14 @@ pub(crate) fn vehicle(cx: &mut Cx<'_>, rec: &Record) -> Option<Vehicle> {
             .with_help(help),
         );
     };
-    for (w, span) in &wheelsets {
+    let mut ok = true;
+    for (w, span) in &p.wheelsets {
         if !body_names.contains(&w.carrier.as_str()) {
             unknown(cx, &w.carrier, *span, "body", &body_names);
             ok = false;
         }
     }
-    for r in &raw_susp {
+    for r in &p.suspensions {
         if !body_names.contains(&r.s.upper.as_str()) {
             unknown(cx, &r.s.upper, r.upper_span, "body", &body_names);
             ok = false;
@@ -454,32 +410,34 @@ pub(crate) fn vehicle(cx: &mut Cx<'_>, rec: &Record) -> Option<Vehicle> {
             ok = false;
         }
     }
-    if !ok {
-        return None;
-    }
-    // Every body and wheelset must hang on something, and everything must reach a wheelset.
+    ok
+}
+
+/// Whether every body and wheelset hangs on some suspension element.
+fn all_attached(cx: &mut Cx<'_>, p: &Parts) -> bool {
     let mut linked: BTreeSet<&str> = BTreeSet::new();
-    for r in &raw_susp {
+    for r in &p.suspensions {
         linked.insert(&r.s.upper);
         linked.insert(&r.s.lower);
     }
-    let decls: Vec<(&str, Span, &str)> = bodies
+    let decls = p
+        .bodies
         .iter()
         .map(|b| (b.name.as_str(), b.span, "body"))
         .chain(
-            wheelsets
+            p.wheelsets
                 .iter()
                 .map(|(w, _)| (w.name.as_str(), w.span, "wheelset")),
-        )
-        .collect();
-    for (name, span, what) in &decls {
+        );
+    let mut ok = true;
+    for (name, span, what) in decls {
         if !linked.contains(name) {
             cx.err(
                 Diagnostic::error(
                     "unconnected_body",
                     format!("{what} `{name}` is connected to nothing"),
                 )
-                .with_label(*span, "no suspension element attaches to it")
+                .with_label(span, "no suspension element attaches to it")
                 .with_help(format!(
                     "add a `suspension` block with `upper = {name}` or `lower = {name}`, or remove the {what}"
                 )),
@@ -487,13 +445,15 @@ pub(crate) fn vehicle(cx: &mut Cx<'_>, rec: &Record) -> Option<Vehicle> {
             ok = false;
         }
     }
-    if !ok {
-        return None;
-    }
-    let mut reached: BTreeSet<&str> = wheelsets.iter().map(|(w, _)| w.name.as_str()).collect();
+    ok
+}
+
+/// Whether every body reaches a wheelset through a chain of suspensions.
+fn all_carried(cx: &mut Cx<'_>, p: &Parts) -> bool {
+    let mut reached: BTreeSet<&str> = p.wheelsets.iter().map(|(w, _)| w.name.as_str()).collect();
     loop {
         let before = reached.len();
-        for r in &raw_susp {
+        for r in &p.suspensions {
             if reached.contains(r.s.lower.as_str()) {
                 reached.insert(&r.s.upper);
             }
@@ -502,7 +462,8 @@ pub(crate) fn vehicle(cx: &mut Cx<'_>, rec: &Record) -> Option<Vehicle> {
             break;
         }
     }
-    for b in &bodies {
+    let mut ok = true;
+    for b in &p.bodies {
         if !reached.contains(b.name.as_str()) {
             cx.err(
                 Diagnostic::error(
@@ -520,16 +481,38 @@ pub(crate) fn vehicle(cx: &mut Cx<'_>, rec: &Record) -> Option<Vehicle> {
             ok = false;
         }
     }
-    if !ok {
+    ok
+}
+
+/// A `vehicle` block.
+pub(crate) fn vehicle(cx: &mut Cx<'_>, rec: &Record) -> Option<Vehicle> {
+    let p = parts(cx, rec);
+    if p.bodies.is_empty() || p.wheelsets.is_empty() {
+        cx.err(
+            Diagnostic::error(
+                "missing_field",
+                format!(
+                    "{} needs at least one body and one wheelset",
+                    rec.describe()
+                ),
+            )
+            .with_label(rec.span, "incomplete vehicle")
+            .with_help("add `body car_body { … }` and `wheelset ws1 { … }` blocks"),
+        );
+        return None;
+    }
+    // Each check reports all it finds; a later one only runs on a vehicle the earlier passed.
+    let linked = names_resolve(cx, rec, &p) && p.ok;
+    if !(linked && all_attached(cx, &p) && all_carried(cx, &p)) {
         return None;
     }
     Some(Vehicle {
         name: rec.name.clone().unwrap_or_default(),
-        bodies,
-        wheelsets: wheelsets.into_iter().map(|(w, _)| w).collect(),
-        suspensions: raw_susp.into_iter().map(|r| r.s).collect(),
-        contact: contact_law?,
+        bodies: p.bodies,
+        wheelsets: p.wheelsets.into_iter().map(|(w, _)| w).collect(),
+        suspensions: p.suspensions.into_iter().map(|r| r.s).collect(),
+        contact: p.contact?,
         span: decl_span(rec),
-        field_spans,
+        field_spans: p.field_spans,
     })
 }
