@@ -65,6 +65,29 @@ pub enum FemError {
         /// Detail from the backend.
         what: String,
     },
+    /// A banded or dense matrix that must be positive definite (or regular) is not.
+    #[error("static solve ({stage}): stiffness matrix not positive definite at dof {row}")]
+    NotPositiveDefinite {
+        /// Which stage factorised it.
+        stage: &'static str,
+        /// First failing row (dof).
+        row: usize,
+    },
+    /// The nonlinear static solution of one load case did not converge.
+    #[error(
+        "static solve: load case at seat {seat} ({force_kn:.1} kN) did not converge after \
+         {iterations} Newton iterations (residual {residual:.2e} N)"
+    )]
+    NewtonFailed {
+        /// Seat number (Z number) of the load.
+        seat: i64,
+        /// Wheel load (kN).
+        force_kn: f64,
+        /// Iterations done.
+        iterations: usize,
+        /// Final residual norm (N).
+        residual: f64,
+    },
     /// A NaN or infinity appeared in a result.
     #[error("non-finite value in {0}")]
     NonFinite(String),

@@ -12,7 +12,9 @@ pub mod benkelman;
 pub mod calibrate;
 pub mod element;
 pub mod error;
+pub mod linalg;
 pub mod model;
+pub mod seat_fem;
 pub mod static_solve;
 pub mod zimmermann;
 

@@ -7,11 +7,11 @@
 //! the free parameters) for the information criteria, and Jacobian-based standard errors
 //! σ̂·√diag((N + αR)⁻¹) with σ̂² = RSS/(n − p_eff).
 
-use crate::dense::{cholesky, cholesky_solve};
+use dvti_fem::linalg::{cholesky, cholesky_solve};
 use crate::error::{check_positive, param, LoopError, LoopResult};
 use crate::evaluate::{Evaluation, Evaluator};
-use crate::model::StaticModel;
-use crate::params::{ParamKind, ParamSpec};
+use dvti_fem::seat_fem::StaticModel;
+use crate::params::{FemParam, ParamSpec};
 use serde::{Deserialize, Serialize};
 
 /// Settings of one fit.
@@ -209,7 +209,7 @@ pub fn fit(
             ));
         }
     }
-    let kinds: Vec<ParamKind> = specs.iter().map(|s| s.kind).collect();
+    let kinds: Vec<FemParam> = specs.iter().map(|s| s.kind).collect();
     let chain: Vec<usize> = (0..specs.len())
         .filter(|&q| specs[q].kind.is_stiffness())
         .collect();

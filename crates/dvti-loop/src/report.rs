@@ -5,8 +5,7 @@
 
 use crate::fit::FitOutcome;
 use crate::measured::Prepared;
-use crate::model::StaticModel;
-use crate::params::ParamKind;
+use dvti_fem::seat_fem::StaticModel;
 use crate::residual::{Line, ResidualMap, SeatError};
 use crate::structure::StructureReport;
 use serde::Serialize;
@@ -282,27 +281,19 @@ pub fn effect_parameters(fit: &FitOutcome, prep: &Prepared) -> Vec<ParamEstimate
         } else {
             (v, v)
         };
-        let est = |name: &str, unit: &str, f: &dyn Fn(f64) -> f64, seat| ParamEstimate {
-            name: name.into(),
-            unit: unit.into(),
+        if spec.kind.is_stiffness() {
+            continue;
+        }
+        let f = |x: f64| spec.display.show(x);
+        out.push(ParamEstimate {
+            name: spec.name.into(),
+            unit: spec.unit.into(),
             value: f(v),
             lower: f(lo),
             upper: f(hi),
             at_bound: at,
-            seat,
-        };
-        let id = |x: f64| x;
-        match spec.kind {
-            ParamKind::SeatLnStiffness(_) | ParamKind::BlockLnStiffness { .. } => {}
-            ParamKind::GapMm(j) => out.push(est("gap", "mm", &id, prep.seat_number(j))),
-            ParamKind::Progressive => out.push(est("beta", "1", &id, None)),
-            ParamKind::ShearLn => {
-                out.push(est("shear_stiffness", "MN/m", &|x| x.exp() * 1e-6, None))
-            }
-            ParamKind::EiLn => out.push(est("ei_factor", "1", &|x| x.exp(), None)),
-            ParamKind::InstrumentWeight => out.push(est("weight", "1", &id, None)),
-            ParamKind::InstrumentDistance => out.push(est("distance", "m", &id, None)),
-        }
+            seat: spec.seat.and_then(|j| prep.seat_number(j)),
+        });
     }
     out
 }

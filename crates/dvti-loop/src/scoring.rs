@@ -2,7 +2,7 @@
 //! are several, the best one to the end), cross-validate it over loaded seats, and compare
 //! it with the current model by held-out error and information criteria.
 
-use crate::effects::{propose, Applied, Candidate, Start};
+use crate::effects::{Applied, Candidate, Effect, EffectStart, ProposeCx};
 use crate::error::LoopResult;
 use crate::evaluate::Evaluator;
 use crate::fit::{fit, FitOutcome, FitSettings};
@@ -82,7 +82,7 @@ pub(crate) fn evaluate_candidate(
     stats: &mut LoopStats,
 ) -> LoopResult<(EvidenceRow, Option<ScoredLocated>)> {
     let mut row = EvidenceRow {
-        candidate: cand.name().to_string(),
+        candidate: cand.name.clone(),
         status: RowStatus::Fitted,
         note: String::new(),
         rms: None,
@@ -96,17 +96,33 @@ pub(crate) fn evaluate_candidate(
         meets_margin: false,
         verdict: String::new(),
     };
-    if let Some(reason) = cand.not_identifiable(prep) {
-        row.status = if reason.starts_with("not applicable") {
-            RowStatus::NotApplicable
-        } else {
-            RowStatus::NotIdentifiable
-        };
+    let effect = match &cand.effect {
+        Effect::Static(e) => e.clone(),
+        Effect::Dynamic(_) => {
+            let reason = "not applicable: a dynamic effect needs a wheel-load time series, not deflection lines".to_string();
+            row.status = RowStatus::NotApplicable;
+            row.verdict = reason.clone();
+            row.note = reason;
+            return Ok((row, None));
+        }
+    };
+    if let Some(reason) = effect.not_identifiable(prep) {
+        row.status = RowStatus::NotIdentifiable;
         row.verdict = reason.clone();
         row.note = reason;
         return Ok((row, None));
     }
-    let starts: Vec<Start> = match propose(cand, &current.applied, &current.fit, ev)? {
+    let proposed = if current.applied.contains(&cand.name) && !effect.repeatable() {
+        Err("already in the model".to_string())
+    } else {
+        effect.propose(&mut ProposeCx {
+            applied: &current.applied,
+            fit: &current.fit,
+            evaluator: ev,
+            name: &cand.name,
+        })?
+    };
+    let starts: Vec<(Applied, EffectStart)> = match proposed {
         Err(reason) => {
             row.status = if reason.starts_with("already") {
                 RowStatus::AlreadyInModel
@@ -123,7 +139,10 @@ pub(crate) fn evaluate_candidate(
             row.verdict = row.note.clone();
             return Ok((row, None));
         }
-        Ok(s) => s,
+        Ok(s) => s
+            .into_iter()
+            .map(|st| (current.applied.with(&cand.name, cand.slot, &st), st))
+            .collect(),
     };
     // Several starts: each gets a short scouting fit, the best one is fitted to the end.
     let scout = FitSettings {
@@ -131,13 +150,13 @@ pub(crate) fn evaluate_candidate(
         ..settings.clone()
     };
     let several = starts.len() > 1;
-    let mut best: Option<(FitOutcome, Start)> = None;
+    let mut best: Option<(FitOutcome, (Applied, EffectStart))> = None;
     let mut errors = Vec::new();
     for s in starts {
-        let specs = s.applied.specs(prep, ln_bounds);
+        let specs = s.0.specs(prep, ln_bounds);
         match fit(
             ev,
-            &s.model,
+            &s.1.model,
             &specs,
             None,
             if several { &scout } else { settings },
@@ -148,7 +167,7 @@ pub(crate) fn evaluate_candidate(
                     best = Some((f, s));
                 }
             }
-            Err(e) => errors.push(format!("{}: {e}", s.note)),
+            Err(e) => errors.push(format!("{}: {e}", s.1.note)),
         }
     }
     if several {
@@ -158,17 +177,16 @@ pub(crate) fn evaluate_candidate(
                     stats.add(&f, false);
                     best = Some((f, s));
                 }
-                Err(e) => errors.push(format!("{}: {e}", s.note)),
+                Err(e) => errors.push(format!("{}: {e}", s.1.note)),
             }
         }
     }
-    let Some((f, start)) = best else {
+    let Some((f, (applied, start))) = best else {
         row.status = RowStatus::Failed;
         row.note = errors.join("; ");
         row.verdict = format!("model could not be evaluated: {}", row.note);
         return Ok((row, None));
     };
-    let located: Vec<usize> = start.applied.gaps.clone();
     row.note = start.note.clone();
     row.rms = Some((f.rss / f.n_fitted as f64).sqrt() * 1e-3);
     row.parameters = effect_parameters(&f, prep);
@@ -177,7 +195,7 @@ pub(crate) fn evaluate_candidate(
         .iter()
         .filter_map(|&j| prep.seat_number(j))
         .collect();
-    let n_located = located.len();
+    let n_located = applied.n_located();
     row.effective_params = Some(f.effective_params + n_located as f64);
     let (bic, aic) = criteria(&f, n_located);
     row.delta_bic = Some(bic - cur_bic);
@@ -213,7 +231,7 @@ pub(crate) fn evaluate_candidate(
         row,
         Some((
             Scored {
-                applied: start.applied,
+                applied,
                 fit: f,
                 cv_ms,
                 located: n_located,

@@ -3,12 +3,12 @@
 //! as a second opinion, add the best one only if it beats the stated margin and the
 //! structure tests flagged something, and repeat until nothing is justified.
 
-use crate::effects::{Applied, Candidate};
+use crate::effects::{Applied, Candidate, Effect};
 use crate::error::{param, LoopError, LoopResult};
 use crate::evaluate::Evaluator;
 use crate::fit::{fit, FitOutcome, FitSettings};
 use crate::measured::{NoiseModel, Prepared};
-use crate::model::StaticModel;
+use dvti_fem::seat_fem::StaticModel;
 use crate::report::{
     effect_parameters, BaseCalibration, ChosenEffect, ErrorSummary, LoopReport, LoopStats, Margin,
     Round, SeatStiffness, WorstSeat,
@@ -253,28 +253,26 @@ pub fn run_loop(
                 ));
                 let name = row.candidate.clone();
                 current = s;
-                // A gap that went to 0 when another seat was added is no longer an effect:
-                // drop it and refit (the model is the same; the parameter count is not).
-                let zero: Vec<usize> = current
-                    .fit
-                    .specs
-                    .iter()
-                    .zip(&current.fit.values)
-                    .filter_map(|(p, &v)| match p.kind {
-                        crate::params::ParamKind::GapMm(j) if v <= 1e-9 => Some(j),
-                        _ => None,
-                    })
-                    .collect();
+                // A location whose parameter went to its null value when another was added
+                // is no longer an effect: drop it and refit (the model is the same; the
+                // parameter count is not).
+                let zero = pruned_locations(&current, candidates);
                 if !zero.is_empty() {
                     let mut applied = current.applied.clone();
-                    applied.gaps.retain(|j| !zero.contains(j));
+                    for e in &mut applied.effects {
+                        let gone: Vec<usize> =
+                            e.located.iter().copied().filter(|j| zero.contains(j)).collect();
+                        e.located.retain(|j| !gone.contains(j));
+                        e.params.retain(|p| p.seat.is_none_or(|j| !gone.contains(&j)));
+                    }
+                    applied.effects.retain(|e| !e.params.is_empty());
                     let specs = applied.specs(&prep, ln_bounds);
                     let f = fit(&mut ev, &current.fit.model, &specs, None, &settings)?;
                     stats.add(&f, false);
                     let cv =
                         cross_validate(&mut ev, &f, &folds, k_folds, &cv_settings, &mut stats)?;
                     current = Scored {
-                        located: applied.gaps.len(),
+                        located: applied.n_located(),
                         applied,
                         fit: f,
                         cv_ms: cv,
@@ -346,13 +344,21 @@ fn assemble_report(
         per_seat: r.per_seat(),
     };
     let params_now = effect_parameters(&current.fit, prep);
+    let owners: Vec<&str> = current
+        .fit
+        .specs
+        .iter()
+        .filter(|s| !s.kind.is_stiffness())
+        .map(|s| s.owner.as_str())
+        .collect();
     let chosen: Vec<ChosenEffect> = chosen
         .into_iter()
         .map(|(mut c, loc)| {
             c.parameters = params_now
                 .iter()
-                .filter(|p| belongs(&c.candidate, p, &loc, prep))
-                .cloned()
+                .zip(&owners)
+                .filter(|(p, owner)| belongs(&c.candidate, p, owner, &loc, prep))
+                .map(|(p, _)| p.clone())
                 .collect();
             if !c.locations.is_empty() {
                 c.rms_before_at_locations = Some(before.rms_at(&c.locations));
@@ -429,24 +435,42 @@ fn assemble_report(
     }
 }
 
-/// Whether a final parameter belongs to a chosen effect.
+/// Located model seats whose parameters went to their null value in the current fit.
+fn pruned_locations(current: &Scored, candidates: &[Candidate]) -> Vec<usize> {
+    let mut zero = Vec::new();
+    for e in &current.applied.effects {
+        let Some(Effect::Static(effect)) = candidates
+            .iter()
+            .find(|c| c.name == e.name)
+            .map(|c| &c.effect)
+        else {
+            continue;
+        };
+        let (specs, values): (Vec<_>, Vec<f64>) = current
+            .fit
+            .specs
+            .iter()
+            .zip(&current.fit.values)
+            .filter(|(p, _)| p.owner == e.name)
+            .map(|(p, v)| (p.clone(), *v))
+            .unzip();
+        zero.extend(effect.pruned(&specs, &values));
+    }
+    zero
+}
+
+/// Whether a final parameter belongs to a chosen effect (located effects: the parameters
+/// at its seats).
 fn belongs(
     candidate: &str,
     p: &crate::report::ParamEstimate,
+    owner: &str,
     located: &[usize],
     prep: &Prepared,
 ) -> bool {
-    match candidate {
-        "voided_sleeper" => {
-            p.name == "gap"
-                && located
-                    .iter()
-                    .any(|&j| prep.seat_number(j).is_some() && prep.seat_number(j) == p.seat)
-        }
-        "progressive_stiffness" => p.name == "beta",
-        "sleeper_shear_coupling" => p.name == "shear_stiffness",
-        "rail_bending_factor" => p.name == "ei_factor",
-        "instrument_reference" => p.name == "weight" || p.name == "distance",
-        _ => false,
-    }
+    owner == candidate
+        && (located.is_empty()
+            || located
+                .iter()
+                .any(|&j| prep.seat_number(j).is_some() && prep.seat_number(j) == p.seat))
 }

@@ -71,7 +71,7 @@ pub struct TestOutcome {
 }
 
 /// All structure tests on one residual.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Default)]
 pub struct StructureReport {
     /// The tests, in a fixed order.
     pub tests: Vec<TestOutcome>,

@@ -5,8 +5,8 @@ use dvti_fem::benkelman::{DeflectionData, DeflectionPoint};
 use dvti_fem::{Mesh, PointLoad, Rail, SeatSupport, StaticSolver, Track};
 use dvti_loop::evaluate::Evaluator;
 use dvti_loop::measured::Prepared;
-use dvti_loop::model::{Instrument, StaticModel};
-use dvti_loop::params::ParamKind;
+use dvti_fem::seat_fem::{Instrument, StaticModel};
+use dvti_fem::seat_fem::FemParam as FemParam;
 
 /// 20 seats (Z 1, 3, …), lines of 6 values toward higher seats, at 50 and 100 kN.
 fn data() -> DeflectionData {
@@ -103,41 +103,41 @@ fn sensitivities_match_finite_differences() {
     });
     let n = prep.n_seats();
     let mut params = vec![
-        ParamKind::BlockLnStiffness { first: 0, last: 4 },
-        ParamKind::SeatLnStiffness(7),
-        ParamKind::SeatLnStiffness(12),
-        ParamKind::SeatLnStiffness(20),
-        ParamKind::BlockLnStiffness {
+        FemParam::BlockLnStiffness { first: 0, last: 4 },
+        FemParam::SeatLnStiffness(7),
+        FemParam::SeatLnStiffness(12),
+        FemParam::SeatLnStiffness(20),
+        FemParam::BlockLnStiffness {
             first: n - 5,
             last: n - 1,
         },
-        ParamKind::ShearLn,
-        ParamKind::EiLn,
-        ParamKind::InstrumentWeight,
-        ParamKind::InstrumentDistance,
+        FemParam::ShearLn,
+        FemParam::EiLn,
+        FemParam::InstrumentWeight,
+        FemParam::InstrumentDistance,
     ];
     for (label, m, extra) in [
         (
             "linear",
             linear,
-            vec![ParamKind::GapMm(9), ParamKind::Progressive],
+            vec![FemParam::GapMm(9), FemParam::Progressive],
         ),
         (
             "gaps only (low-rank path)",
             gaps_only,
             vec![
-                ParamKind::GapMm(12),
-                ParamKind::GapMm(17),
-                ParamKind::Progressive,
+                FemParam::GapMm(12),
+                FemParam::GapMm(17),
+                FemParam::Progressive,
             ],
         ),
         (
             "nonlinear",
             nonlinear,
             vec![
-                ParamKind::GapMm(12),
-                ParamKind::GapMm(17),
-                ParamKind::Progressive,
+                FemParam::GapMm(12),
+                FemParam::GapMm(17),
+                FemParam::Progressive,
             ],
         ),
     ] {
@@ -153,7 +153,7 @@ fn sensitivities_match_finite_differences() {
             let mut down = m.clone();
             kind.set(&mut down, v - h);
             // A gap at 0 has a one-sided derivative: forward difference.
-            let one_sided = matches!(kind, ParamKind::GapMm(_)) && v == 0.0;
+            let one_sided = matches!(kind, FemParam::GapMm(_)) && v == 0.0;
             if one_sided {
                 down = m.clone();
             }

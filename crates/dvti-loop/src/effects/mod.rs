@@ -1,258 +1,161 @@
-//! Candidate model extensions ("effects"), each with few parameters, applied on top of the
-//! calibrated base model and fitted jointly with the per-seat stiffness.
+//! Candidate model extensions ("effects") as plug-ins. An effect is one module: its
+//! settings table ([`settings::SettingSpec`]), its parameters with bounds, its contribution
+//! to the model (static effects: local contributions to dvti-fem's seat model through
+//! [`dvti_fem::seat_fem::FemParam`], whose adjoint gives the sensitivities), its starting
+//! points and its identifiability rules. [`registry`] lists every effect once; the language
+//! types an `effect` block from the registry entry its `physics` names, and the stdlib
+//! declares one block per effect (`stdlib/effects.dvti`).
 //!
-//! Static candidates (Benkelman deflection lines): [`Candidate::VoidedSleeper`],
-//! [`Candidate::Progressive`], [`Candidate::ShearCoupling`], [`Candidate::BendingFactor`],
-//! [`Candidate::InstrumentReference`]. Each is nested in the base model at its null value
-//! (gap 0, β = 0, shear → 0, factor 1, weight 0), so the base is always a special case.
-//! Dynamic candidates (wheel-load time series) live in [`dynamic`].
-//!
-//! The library is declared in `stdlib/effects.dvti`; the root crate turns those blocks into
-//! these values (field names match).
+//! Static effects ([`StaticEffect`]) are fitted on Benkelman deflection lines jointly with
+//! the per-seat stiffness; each is nested in the base model at its null value. Dynamic
+//! effects ([`dynamic::DynamicEffect`]) are fitted on a wheel-load time series.
 
+pub mod bending;
 pub mod dynamic;
-mod propose;
+pub mod instrument;
+pub mod progressive;
+pub mod registry;
+pub mod settings;
+pub mod shear;
+pub mod void;
 
-pub use propose::{propose, Start};
+pub use settings::{SettingSpec, SettingValue, Settings};
 
-use crate::error::{check_positive, param, LoopResult};
+use crate::error::{param, LoopResult};
+use crate::evaluate::Evaluator;
+use crate::fit::FitOutcome;
 use crate::measured::Prepared;
-use crate::params::{ParamKind, ParamSpec};
-use serde::{Deserialize, Serialize};
+use crate::params::{FemParam, ParamSpec};
+use dvti_fem::seat_fem::StaticModel;
+use serde::{Serialize, Serializer};
+use std::fmt::Debug;
+use std::sync::Arc;
 
-/// A voided / hanging sleeper: a gap g ≥ 0 under the sleeper of one seat (the below-pad
-/// spring carries no load until the sleeper has moved down by g). Located by seat: seats are
-/// screened by a score test of a small gap and the best `screen_seats` are fitted; each
-/// accepted round adds one voided seat, so several seats are allowed.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct VoidSettings {
-    /// Largest gap (m).
-    pub max_gap: f64,
-    /// Gap the fit starts from (m).
-    pub initial_gap: f64,
-    /// Seats fitted after screening.
-    pub screen_seats: usize,
-    /// Load levels needed: a gap is a load dependence; with one level it is confounded with
-    /// a soft seat.
-    pub needs_load_levels: usize,
+/// What a static effect is given to propose its starting points.
+pub struct ProposeCx<'c, 'p> {
+    /// The effects already in the model.
+    pub applied: &'c Applied,
+    /// The current model's fit.
+    pub fit: &'c FitOutcome,
+    /// The evaluator of the measurement.
+    pub evaluator: &'c mut Evaluator<'p>,
+    /// The candidate's declared name.
+    pub name: &'c str,
 }
 
-impl Default for VoidSettings {
-    fn default() -> Self {
-        VoidSettings {
-            max_gap: 3e-3,
-            initial_gap: 0.1e-3,
-            screen_seats: 3,
-            needs_load_levels: 2,
-        }
+/// One starting point of a static effect on top of the current model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EffectStart {
+    /// Starting model (the current fit's model with the effect switched on).
+    pub model: StaticModel,
+    /// Model seats this start locates the effect at (counted as parameters).
+    pub located: Vec<usize>,
+    /// The parameters this start adds, with bounds.
+    pub params: Vec<ParamSpec>,
+    /// How the start was found.
+    pub note: String,
+}
+
+/// A static effect (Benkelman deflection lines).
+pub trait StaticEffect: Debug + Send + Sync {
+    /// Checks the settings.
+    fn validate(&self) -> LoopResult<()>;
+    /// Why the data cannot identify this effect (None = identifiable).
+    fn not_identifiable(&self, prep: &Prepared) -> Option<String>;
+    /// Whether the effect may be added again while in the model (one more location per
+    /// round, e.g. one more voided seat).
+    fn repeatable(&self) -> bool {
+        false
+    }
+    /// Starting points on top of the current model, or the reason there are none.
+    fn propose(&self, cx: &mut ProposeCx<'_, '_>) -> LoopResult<Result<Vec<EffectStart>, String>>;
+    /// Locations whose parameters went to the null value in a later fit (`values` of
+    /// `params`, in order) and leave the model.
+    fn pruned(&self, params: &[ParamSpec], values: &[f64]) -> Vec<usize> {
+        let _ = (params, values);
+        Vec::new()
     }
 }
 
-/// Progressive (stiffening) below-pad stiffness, common to all seats: tangent
-/// b·(1 + β·δ/δref). Identifiable from the load dependence (≥ 2 load levels); from one level
-/// only the bowl shape would carry it, and that is confounded with the per-seat stiffness.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ProgressiveSettings {
-    /// Bounds of β.
-    pub beta_bounds: (f64, f64),
-    /// β the fit starts from.
-    pub initial_beta: f64,
-    /// Reference deflection δref (m).
-    pub delta_ref: f64,
-    /// Load levels needed.
-    pub needs_load_levels: usize,
+/// What an effect is: static or dynamic.
+#[derive(Debug, Clone)]
+pub enum Effect {
+    /// Fitted on deflection lines.
+    Static(Arc<dyn StaticEffect>),
+    /// Fitted on a wheel-load series.
+    Dynamic(Arc<dyn dynamic::DynamicEffect>),
 }
 
-impl Default for ProgressiveSettings {
-    fn default() -> Self {
-        ProgressiveSettings {
-            // The tangent stays positive for uplift-free compression up to ~3 mm.
-            beta_bounds: (-0.3, 10.0),
-            initial_beta: 0.2,
-            delta_ref: 1e-3,
-            needs_load_levels: 2,
-        }
+/// One candidate of a loop: the declared name (the name in every table), the registry's
+/// physics, the settings it was built from and the effect.
+#[derive(Debug, Clone)]
+pub struct Candidate {
+    /// Declared name (the `effect` block's name).
+    pub name: String,
+    /// The physics (registry name).
+    pub physics: &'static str,
+    /// The settings (SI units).
+    pub settings: Settings,
+    /// The effect built from them.
+    pub effect: Effect,
+    /// Order of the physics in the registry (parameters are laid out in this order).
+    pub slot: usize,
+}
+
+impl PartialEq for Candidate {
+    fn eq(&self, other: &Candidate) -> bool {
+        self.name == other.name && self.physics == other.physics && self.settings == other.settings
     }
 }
 
-/// Shear coupling between neighbouring sleepers through the ballast (Pasternak layer): a
-/// spring k_s between adjacent sleeper dofs, common to the section.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ShearSettings {
-    /// Bounds of k_s (N/m).
-    pub bounds: (f64, f64),
-    /// Starting values of k_s (N/m): a weak coupling, and Zhai et al.'s typical 78 MN/m
-    /// (with several starts each is scouted and the best one fitted to the end).
-    pub initial: Vec<f64>,
-}
-
-impl Default for ShearSettings {
-    fn default() -> Self {
-        ShearSettings {
-            bounds: (1e5, 2e9),
-            initial: vec![5e6, 78e6],
-        }
+impl Serialize for Candidate {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        let mut st = s.serialize_struct("Candidate", 3)?;
+        st.serialize_field("name", &self.name)?;
+        st.serialize_field("physics", self.physics)?;
+        st.serialize_field("settings", &self.settings)?;
+        st.end()
     }
-}
-
-/// A factor on the rail's bending stiffness E·I.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct BendingSettings {
-    /// Bounds of the factor.
-    pub bounds: (f64, f64),
-}
-
-impl Default for BendingSettings {
-    fn default() -> Self {
-        BendingSettings { bounds: (0.2, 5.0) }
-    }
-}
-
-/// The Benkelman instrument's reference foot inside the bowl: reading = w(x) −
-/// c·w(x + d) (d signed along the line direction). d is searched on a grid (the profile over
-/// d is multimodal), then refined with c jointly with the stiffness.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct InstrumentSettings {
-    /// Bounds of the weight c.
-    pub weight_bounds: (f64, f64),
-    /// Largest |d| (m).
-    pub max_distance: f64,
-    /// Grid step of the search over d (m).
-    pub distance_step: f64,
-    /// Grid minima refined by the full fit.
-    pub starts: usize,
-}
-
-impl Default for InstrumentSettings {
-    fn default() -> Self {
-        InstrumentSettings {
-            weight_bounds: (0.0, 1.0),
-            max_distance: 6.0,
-            distance_step: 0.3,
-            starts: 2,
-        }
-    }
-}
-
-/// One candidate effect of the library.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub enum Candidate {
-    /// Voided / hanging sleeper(s).
-    VoidedSleeper(VoidSettings),
-    /// Progressive below-pad stiffness.
-    Progressive(ProgressiveSettings),
-    /// Sleeper shear coupling.
-    ShearCoupling(ShearSettings),
-    /// Rail bending-stiffness factor.
-    BendingFactor(BendingSettings),
-    /// Instrument reference inside the bowl.
-    InstrumentReference(InstrumentSettings),
-    /// A dynamic candidate (wheel-load time series only).
-    Dynamic(dynamic::DynamicCandidate),
 }
 
 impl Candidate {
-    /// The static library with default settings, in the order of `stdlib/effects.dvti`.
-    pub fn static_library() -> Vec<Candidate> {
-        vec![
-            Candidate::VoidedSleeper(VoidSettings::default()),
-            Candidate::Progressive(ProgressiveSettings::default()),
-            Candidate::ShearCoupling(ShearSettings::default()),
-            Candidate::BendingFactor(BendingSettings::default()),
-            Candidate::InstrumentReference(InstrumentSettings::default()),
-        ]
+    /// The candidate named `name` of `physics` with `settings` (see [`registry::build`]).
+    pub fn new(name: &str, physics: &str, settings: Settings) -> LoopResult<Candidate> {
+        registry::build(name, physics, settings)
     }
 
-    /// Stable name (the stdlib block name).
-    pub fn name(&self) -> &'static str {
-        match self {
-            Candidate::VoidedSleeper(_) => "voided_sleeper",
-            Candidate::Progressive(_) => "progressive_stiffness",
-            Candidate::ShearCoupling(_) => "sleeper_shear_coupling",
-            Candidate::BendingFactor(_) => "rail_bending_factor",
-            Candidate::InstrumentReference(_) => "instrument_reference",
-            Candidate::Dynamic(d) => d.name(),
-        }
+    /// The static library with default settings, in the order of `stdlib/effects.dvti`.
+    pub fn static_library() -> Vec<Candidate> {
+        registry::library(registry::Kind::Static)
+    }
+
+    /// The dynamic library with default settings, in the order of `stdlib/effects.dvti`.
+    pub fn dynamic_library() -> Vec<Candidate> {
+        registry::library(registry::Kind::Dynamic)
+    }
+
+    /// Declared name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Whether it is a dynamic effect.
+    pub fn is_dynamic(&self) -> bool {
+        matches!(self.effect, Effect::Dynamic(_))
     }
 
     /// Checks the settings.
     pub fn validate(&self) -> LoopResult<()> {
-        match self {
-            Candidate::VoidedSleeper(s) => {
-                check_positive("void.max_gap", s.max_gap)?;
-                if !(s.initial_gap > 0.0 && s.initial_gap < s.max_gap) {
-                    return Err(param("void.initial_gap", "must be in (0, max_gap)"));
-                }
-                if s.screen_seats == 0 {
-                    return Err(param("void.screen_seats", "must be >= 1"));
-                }
-            }
-            Candidate::Progressive(s) => {
-                check_positive("progressive.delta_ref", s.delta_ref)?;
-                check_bounds("progressive.beta_bounds", s.beta_bounds, s.initial_beta)?;
-            }
-            Candidate::ShearCoupling(s) => {
-                check_positive("shear.lower", s.bounds.0)?;
-                if s.initial.is_empty() {
-                    return Err(param("shear.initial", "needs at least one start"));
-                }
-                for &k in &s.initial {
-                    check_bounds("shear.bounds", s.bounds, k)?;
-                }
-            }
-            Candidate::BendingFactor(s) => {
-                check_positive("bending.lower", s.bounds.0)?;
-                check_bounds("bending.bounds", s.bounds, 1.0)?;
-            }
-            Candidate::InstrumentReference(s) => {
-                check_bounds(
-                    "instrument.weight_bounds",
-                    s.weight_bounds,
-                    s.weight_bounds.0,
-                )?;
-                check_positive("instrument.max_distance", s.max_distance)?;
-                check_positive("instrument.distance_step", s.distance_step)?;
-                if s.max_distance / s.distance_step > 10_000.0 || s.starts == 0 {
-                    return Err(param("instrument", "grid too fine or no starts"));
-                }
-            }
-            Candidate::Dynamic(d) => d.validate()?,
-        }
-        Ok(())
-    }
-
-    /// Why the data cannot identify this candidate (None = identifiable).
-    pub fn not_identifiable(&self, prep: &Prepared) -> Option<String> {
-        let levels = prep.levels.len();
-        let need = |n: usize, what: &str| {
-            (levels < n).then(|| {
-                format!(
-                    "not identifiable: needs >= {n} load levels ({what}); the data have {levels}"
-                )
-            })
-        };
-        match self {
-            Candidate::VoidedSleeper(s) => need(
-                s.needs_load_levels,
-                "a gap is a load dependence; at one level it is a soft seat",
-            ),
-            Candidate::Progressive(s) => need(
-                s.needs_load_levels,
-                "with one level only the bowl shape carries it, confounded with per-seat stiffness",
-            ),
-            Candidate::ShearCoupling(_) | Candidate::BendingFactor(_) => (prep.max_offset < 2)
-                .then(|| "not identifiable: needs deflection lines with >= 3 offsets".into()),
-            Candidate::InstrumentReference(_) => (prep.max_offset < 2)
-                .then(|| "not identifiable: needs deflection lines with >= 3 offsets".into()),
-            Candidate::Dynamic(_) => Some(
-                "not applicable: a dynamic effect needs a wheel-load time series, not deflection lines"
-                    .into(),
-            ),
+        match &self.effect {
+            Effect::Static(e) => e.validate(),
+            Effect::Dynamic(e) => e.validate(),
         }
     }
 }
 
-fn check_bounds(name: &'static str, b: (f64, f64), start: f64) -> LoopResult<()> {
+/// Checks that bounds are finite, increasing and contain `start`.
+pub(crate) fn check_bounds(name: &'static str, b: (f64, f64), start: f64) -> LoopResult<()> {
     if !(b.0.is_finite() && b.1.is_finite() && b.0 < b.1 && start >= b.0 && start <= b.1) {
         return Err(param(
             name,
@@ -262,21 +165,37 @@ fn check_bounds(name: &'static str, b: (f64, f64), start: f64) -> LoopResult<()>
     Ok(())
 }
 
-/// The effects in a model, with their bounds (internal coordinates).
+/// The identifiability rule "needs ≥ n load levels" with the reason.
+pub(crate) fn needs_levels(prep: &Prepared, n: usize, what: &str) -> Option<String> {
+    let levels = prep.levels.len();
+    (levels < n).then(|| {
+        format!("not identifiable: needs >= {n} load levels ({what}); the data have {levels}")
+    })
+}
+
+/// The identifiability rule "needs deflection lines with ≥ 3 offsets".
+pub(crate) fn needs_offsets(prep: &Prepared) -> Option<String> {
+    (prep.max_offset < 2).then(|| "not identifiable: needs deflection lines with >= 3 offsets".into())
+}
+
+/// One effect in the model: its declared name, registry slot, locations and parameters.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AppliedEffect {
+    /// Declared name of the candidate.
+    pub name: String,
+    /// Registry slot of its physics (parameter layout order).
+    pub slot: usize,
+    /// Located model seats (counted as parameters).
+    pub located: Vec<usize>,
+    /// Its parameters with bounds.
+    pub params: Vec<ParamSpec>,
+}
+
+/// The effects in a model.
 #[derive(Debug, Clone, PartialEq, Default, Serialize)]
 pub struct Applied {
-    /// Model seats with a gap, and the gap bound (mm).
-    pub gaps: Vec<usize>,
-    /// Gap upper bound (mm).
-    pub gap_max_mm: f64,
-    /// β bounds, if the progressive law is in the model.
-    pub progressive: Option<(f64, f64)>,
-    /// ln k_s bounds, if shear coupling is in the model.
-    pub shear: Option<(f64, f64)>,
-    /// ln factor bounds, if the bending factor is in the model.
-    pub bending: Option<(f64, f64)>,
-    /// (weight bounds, distance bound), if the instrument reference is in the model.
-    pub instrument: Option<((f64, f64), f64)>,
+    /// In registry-slot order (ties: the order they were added).
+    pub effects: Vec<AppliedEffect>,
 }
 
 impl Applied {
@@ -285,55 +204,76 @@ impl Applied {
     pub fn specs(&self, prep: &Prepared, ln_bounds: (f64, f64)) -> Vec<ParamSpec> {
         let nb = prep.n_boundary;
         let n = prep.n_seats();
-        let s = |kind| ParamSpec {
-            kind,
-            lower: ln_bounds.0,
-            upper: ln_bounds.1,
-        };
+        let s = |kind| ParamSpec::stiffness(kind, ln_bounds);
         let mut out = Vec::with_capacity(n + 8);
         if nb > 0 {
-            out.push(s(ParamKind::BlockLnStiffness {
+            out.push(s(FemParam::BlockLnStiffness {
                 first: 0,
                 last: nb - 1,
             }));
         }
         for j in nb..nb + prep.n_core() {
-            out.push(s(ParamKind::SeatLnStiffness(j)));
+            out.push(s(FemParam::SeatLnStiffness(j)));
         }
         if nb > 0 {
-            out.push(s(ParamKind::BlockLnStiffness {
+            out.push(s(FemParam::BlockLnStiffness {
                 first: n - nb,
                 last: n - 1,
             }));
         }
-        for &j in &self.gaps {
-            out.push(ParamSpec {
-                kind: ParamKind::GapMm(j),
-                lower: 0.0,
-                upper: self.gap_max_mm,
-            });
-        }
-        let mut push = |kind, b: Option<(f64, f64)>| {
-            if let Some((lower, upper)) = b {
-                out.push(ParamSpec { kind, lower, upper });
-            }
-        };
-        push(ParamKind::Progressive, self.progressive);
-        push(ParamKind::ShearLn, self.shear);
-        push(ParamKind::EiLn, self.bending);
-        if let Some((w, d)) = self.instrument {
-            push(ParamKind::InstrumentWeight, Some(w));
-            push(ParamKind::InstrumentDistance, Some((-d, d)));
+        for e in &self.effects {
+            out.extend(e.params.iter().cloned());
         }
         out
     }
 
+    /// Whether the candidate `name` is in the model.
+    pub fn contains(&self, name: &str) -> bool {
+        self.effects.iter().any(|e| e.name == name)
+    }
+
+    /// Located seats of the candidate `name`.
+    pub fn located_of(&self, name: &str) -> Vec<usize> {
+        self.effects
+            .iter()
+            .filter(|e| e.name == name)
+            .flat_map(|e| e.located.iter().copied())
+            .collect()
+    }
+
+    /// Located seats of every effect (each counts as a parameter).
+    pub fn n_located(&self) -> usize {
+        self.effects.iter().map(|e| e.located.len()).sum()
+    }
+
     /// Number of effect parameters.
     pub fn n_effect_params(&self) -> usize {
-        self.gaps.len()
-            + usize::from(self.progressive.is_some())
-            + usize::from(self.shear.is_some())
-            + usize::from(self.bending.is_some())
-            + 2 * usize::from(self.instrument.is_some())
+        self.effects.iter().map(|e| e.params.len()).sum()
+    }
+
+    /// This model with `start` of candidate `name` (slot `slot`) added: to the candidate's
+    /// entry if it is in the model already, else as a new entry in slot order.
+    pub fn with(&self, name: &str, slot: usize, start: &EffectStart) -> Applied {
+        let mut out = self.clone();
+        if let Some(e) = out.effects.iter_mut().find(|e| e.name == name) {
+            e.located.extend(start.located.iter().copied());
+            e.params.extend(start.params.iter().cloned());
+            return out;
+        }
+        let at = out
+            .effects
+            .iter()
+            .position(|e| e.slot > slot)
+            .unwrap_or(out.effects.len());
+        out.effects.insert(
+            at,
+            AppliedEffect {
+                name: name.to_string(),
+                slot,
+                located: start.located.clone(),
+                params: start.params.clone(),
+            },
+        );
+        out
     }
 }
