@@ -255,19 +255,6 @@ pub(crate) const TRAINS: &[&str] = &["passenger", "freight"];
 /// Track quality classes (DB 1993).
 pub(crate) const QUALITIES: &[&str] = &["very_good", "good", "bad", "very_bad"];
 
-/// Physics of `effect` blocks (dvti-loop's candidate kinds).
-pub(crate) const PHYSICS: &[&str] = &[
-    "support_gap",
-    "progressive_layer",
-    "pasternak_shear",
-    "bending_factor",
-    "reference_foot",
-    "sleeper_passing",
-    "periodic_flat",
-    "local_transient",
-    "stiffness_step",
-];
-
 /// Every fixed name some field accepts.
 pub(crate) fn enumerants() -> Vec<&'static str> {
     let mut v: Vec<&'static str> = Vec::new();
@@ -276,7 +263,8 @@ pub(crate) fn enumerants() -> Vec<&'static str> {
     v.extend_from_slice(PARAMETERS);
     v.extend_from_slice(TRAINS);
     v.extend_from_slice(QUALITIES);
-    v.extend_from_slice(PHYSICS);
+    // Physics of `effect` blocks: dvti-loop's registry.
+    v.extend(dvti_loop::effects::registry::physics_names());
     v.extend(Report::ALL.iter().map(|(n, _)| *n));
     v
 }

@@ -214,6 +214,11 @@ pub fn fit(
         .filter(|&q| specs[q].kind.is_stiffness())
         .collect();
     let alpha = settings.regularization;
+    // Ridges toward 0 of the effect parameters that carry a prior (none by default).
+    let ridges: Vec<(usize, f64)> = (0..specs.len())
+        .filter(|&q| specs[q].ridge > 0.0)
+        .map(|q| (q, specs[q].ridge))
+        .collect();
     let np = specs.len();
     let mut model = start.clone();
     let mut p: Vec<f64> = specs
@@ -231,11 +236,10 @@ pub fn fit(
         s.kind.set(&mut model, v);
     }
     let (mut newton, mut factorizations) = (0usize, 0usize);
-    let reg = |p: &[f64]| -> f64 {
-        chain
-            .windows(2)
-            .map(|w| (p[w[1]] - p[w[0]]).powi(2))
-            .sum::<f64>()
+    let reg = Regularization {
+        chain: &chain,
+        alpha,
+        ridges: &ridges,
     };
     let score = |e: Evaluation, p: &[f64]| -> State {
         let rss: f64 = e
@@ -247,7 +251,7 @@ pub fn fit(
             .map(|((s, d), _)| ((s - d) * 1e3).powi(2))
             .sum();
         State {
-            cost: 0.5 * rss + 0.5 * alpha * reg(p),
+            cost: 0.5 * rss + reg.cost(p),
             rss,
             eval: e,
         }
@@ -260,7 +264,7 @@ pub fn fit(
     let (mut iterations, mut rejected) = (0usize, 0usize);
     let (mut converged, mut reason) = (false, String::new());
     while iterations + rejected < settings.max_iterations {
-        let (normal, grad) = normal_equations(&current.eval, &measured, &mask, &p, &chain, alpha);
+        let (normal, grad) = normal_equations(&current.eval, &measured, &mask, &p, &reg);
         let active: Vec<bool> = (0..np)
             .map(|q| {
                 let s = &specs[q];
@@ -359,7 +363,7 @@ pub fn fit(
     // Statistics at the accepted point.
     let (data_normal, data_grad) = data_normal_equations(&current.eval, &measured, &mask);
     let (mut normal, mut grad) = (data_normal.clone(), data_grad);
-    add_regularization(&mut normal, &mut grad, &p, &chain, alpha, np);
+    reg.add(&mut normal, &mut grad, &p, np);
     let at_bound: Vec<bool> = (0..np)
         .map(|q| {
             let s = &specs[q];
@@ -368,7 +372,7 @@ pub fn fit(
         })
         .collect();
     let (effective_params, inv_diag, factor) =
-        information(&data_normal, &chain, alpha, &at_bound, np);
+        information(&data_normal, &reg, &at_bound, np);
     let dof = (n_fitted as f64 - effective_params).max(1.0);
     let sigma2 = current.rss / dof;
     let std_errors = inv_diag
@@ -405,19 +409,17 @@ pub fn fit(
     })
 }
 
-/// Normal matrix JᵀJ + α·DᵀD (dense, row-major) and gradient Jᵀr + α·DᵀD·p over the masked
-/// rows. Rows are sparse in practice (influence decays along the track): entries below
-/// 1e-9 of a row's largest are skipped.
+/// Normal matrix JᵀJ + α·DᵀD (+ ridges; dense, row-major) and gradient Jᵀr + α·DᵀD·p
+/// (+ ridge·p) over the masked rows.
 fn normal_equations(
     e: &Evaluation,
     measured: &[f64],
     mask: &[bool],
     p: &[f64],
-    chain: &[usize],
-    alpha: f64,
+    reg: &Regularization<'_>,
 ) -> (Vec<f64>, Vec<f64>) {
     let (mut normal, mut grad) = data_normal_equations(e, measured, mask);
-    add_regularization(&mut normal, &mut grad, p, chain, alpha, e.n_params);
+    reg.add(&mut normal, &mut grad, p, e.n_params);
     (normal, grad)
 }
 
@@ -461,24 +463,47 @@ fn data_normal_equations(e: &Evaluation, measured: &[f64], mask: &[bool]) -> (Ve
     (normal, grad)
 }
 
-/// Adds α·DᵀD and α·DᵀD·p of the stiffness chain.
-fn add_regularization(
-    normal: &mut [f64],
-    grad: &mut [f64],
-    p: &[f64],
-    chain: &[usize],
+/// The fit's penalty: the calibration's Tikhonov term α·Σ (p_{k+1} − p_k)² on the
+/// stiffness chain and a ridge r·p² on each effect parameter with a prior (½ of each in
+/// the cost).
+struct Regularization<'a> {
+    chain: &'a [usize],
     alpha: f64,
-    np: usize,
-) {
-    for w in chain.windows(2) {
-        let (a, b) = (w[0], w[1]);
-        let d = p[b] - p[a];
-        grad[a] -= alpha * d;
-        grad[b] += alpha * d;
-        normal[a * np + a] += alpha;
-        normal[b * np + b] += alpha;
-        normal[a * np + b] -= alpha;
-        normal[b * np + a] -= alpha;
+    ridges: &'a [(usize, f64)],
+}
+
+impl Regularization<'_> {
+    /// ½·α·Σ (p_{k+1} − p_k)² + ½·Σ r·p².
+    fn cost(&self, p: &[f64]) -> f64 {
+        let chain: f64 = self
+            .chain
+            .windows(2)
+            .map(|w| (p[w[1]] - p[w[0]]).powi(2))
+            .sum();
+        let mut c = 0.5 * self.alpha * chain;
+        for &(q, r) in self.ridges {
+            c += 0.5 * r * p[q] * p[q];
+        }
+        c
+    }
+
+    /// Adds the penalty's Hessian to `normal` and its gradient at p to `grad`.
+    fn add(&self, normal: &mut [f64], grad: &mut [f64], p: &[f64], np: usize) {
+        let alpha = self.alpha;
+        for w in self.chain.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            let d = p[b] - p[a];
+            grad[a] -= alpha * d;
+            grad[b] += alpha * d;
+            normal[a * np + a] += alpha;
+            normal[b * np + b] += alpha;
+            normal[a * np + b] -= alpha;
+            normal[b * np + a] -= alpha;
+        }
+        for &(q, r) in self.ridges {
+            grad[q] += r * p[q];
+            normal[q * np + q] += r;
+        }
     }
 }
 
@@ -526,17 +551,16 @@ fn damped_step(
 type FreeFactor = (Vec<usize>, Vec<f64>);
 
 /// Effective parameter count tr(A⁻¹·N) and diag(A⁻¹) over the free parameters, with N the
-/// data part JᵀJ and A = N + α·DᵀD.
+/// data part JᵀJ and A = N + α·DᵀD + ridges.
 fn information(
     data: &[f64],
-    chain: &[usize],
-    alpha: f64,
+    reg: &Regularization<'_>,
     at_bound: &[bool],
     np: usize,
 ) -> (f64, Vec<Option<f64>>, Option<FreeFactor>) {
     let mut full = data.to_vec();
     let mut dummy = vec![0.0; np];
-    add_regularization(&mut full, &mut dummy, &vec![0.0; np], chain, alpha, np);
+    reg.add(&mut full, &mut dummy, &vec![0.0; np], np);
     let free: Vec<usize> = (0..np).filter(|&q| !at_bound[q]).collect();
     let nf = free.len();
     let mut inv_diag = vec![None; np];

@@ -120,6 +120,7 @@ pub(crate) fn evaluate_candidate(
             fit: &current.fit,
             evaluator: ev,
             name: &cand.name,
+            noise_sd: params.noise.sd(),
         })?
     };
     let starts: Vec<(Applied, EffectStart)> = match proposed {

@@ -5,7 +5,6 @@
 //! are tested for).
 
 use super::dynamic_report::{dynamic_loop_sections, DynamicSeries};
-use super::run::declared_name;
 use crate::data::read_wheel_load;
 use crate::exec::dynamics::setup::cosim_setup;
 use crate::exec::dynamics::track::spacing_of;
@@ -66,18 +65,16 @@ pub fn wheel_load_loop(
     let dsetup = model
         .dynamic_setup(spacing, &dvti_dyn::ModesParams::default())
         .map_err(err)?;
-    let candidates: Vec<_> = l
+    let candidates: Vec<Candidate> = l
         .candidates
         .iter()
-        .filter_map(|e| match &e.candidate {
-            Candidate::Dynamic(d) => Some(d.clone()),
-            _ => None,
-        })
+        .filter(|e| e.candidate.is_dynamic())
+        .map(|e| e.candidate.clone())
         .collect();
     let skipped: Vec<String> = l
         .candidates
         .iter()
-        .filter(|e| !matches!(e.candidate, Candidate::Dynamic(_)))
+        .filter(|e| !e.candidate.is_dynamic())
         .map(|e| format!("`{}`", e.name))
         .collect();
     let params = DynamicParams {
@@ -96,7 +93,7 @@ pub fn wheel_load_loop(
         sample_rate: measured.sample_rate_hz,
         values: measured.load_n.clone(),
     };
-    let (mut report, stats) =
+    let (report, stats) =
         dvti_loop::run_dynamic_loop(&series, &model, &dsetup, &candidates, &params).map_err(err)?;
     let n = series.values.len();
     let base = model
@@ -125,11 +122,6 @@ pub fn wheel_load_loop(
         (None, None) => base.clone(),
     };
     let wall = t0.elapsed();
-    for row in &mut report.rows {
-        if let Some(name) = declared_name(l, &row.candidate) {
-            row.candidate = name;
-        }
-    }
     let id = file_id(&l.name);
     let mut head = Section::new(format!("Loop `{}`", l.name)).paragraph(format!(
         "Measured: `{}`, column `{}` ({} samples at {} Hz). Base model: scenario `{}` \

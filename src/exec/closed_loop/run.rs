@@ -8,7 +8,7 @@ use crate::exec::{ExecError, Outcome, StageCtx};
 use crate::ir::{ClosedLoop, LoopSubject};
 use crate::report::Section;
 use dvti_loop::structure::StructureParams;
-use dvti_loop::{Candidate, LoopError, LoopParams, LoopReport, LoopSetup, NoiseModel};
+use dvti_loop::{Candidate, LoopError, LoopParams, LoopSetup, NoiseModel};
 
 /// Runs `l` and returns its sections, data sets (`data/<loop>_loop.json`: the whole
 /// [`LoopReport`] and the work counters) and what it used.
@@ -63,10 +63,9 @@ fn deflection_loop(l: &ClosedLoop, track: &crate::ir::Track) -> Result<Outcome, 
         least_squares,
     };
     let t0 = std::time::Instant::now();
-    let (mut report, stats) = dvti_loop::run_loop(&measured.data, &setup, &candidates, &params)
+    let (report, stats) = dvti_loop::run_loop(&measured.data, &setup, &candidates, &params)
         .map_err(|e| loop_error(e, l, &measured))?;
     let wall = t0.elapsed();
-    rename_candidates(&mut report, l);
     for (what, v) in [
         ("RMS error before", report.before.rms),
         ("RMS error after", report.after.rms),
@@ -133,40 +132,6 @@ pub(crate) fn folds_warning(l: &ClosedLoop, seats: usize) -> Option<crate::diag:
     })
 }
 
-/// The declared block name of a candidate physics, when that physics is declared once.
-pub(super) fn declared_name(l: &ClosedLoop, physics: &str) -> Option<String> {
-    let mut it = l
-        .candidates
-        .iter()
-        .filter(|e| e.candidate.name() == physics);
-    match (it.next(), it.next()) {
-        (Some(e), None) if e.name != physics => Some(e.name.clone()),
-        _ => None,
-    }
-}
-
-/// The evidence table names candidates by physics; show the declared block names instead
-/// when each physics is declared once.
-fn rename_candidates(report: &mut LoopReport, l: &ClosedLoop) {
-    let lookup = |physics: &str| declared_name(l, physics);
-    for round in &mut report.rounds {
-        for row in &mut round.rows {
-            if let Some(n) = lookup(&row.candidate) {
-                row.candidate = n;
-            }
-        }
-        if let Some(a) = round.accepted.as_mut() {
-            if let Some(n) = lookup(a) {
-                *a = n;
-            }
-        }
-    }
-    for c in &mut report.chosen {
-        if let Some(n) = lookup(&c.candidate) {
-            c.candidate = n;
-        }
-    }
-}
 
 /// A loop error at the loop's declaration; FEM point errors go to the file row.
 fn loop_error(e: LoopError, l: &ClosedLoop, measured: &Measured) -> ExecError {

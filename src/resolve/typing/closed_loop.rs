@@ -8,218 +8,140 @@
 use super::{decl_span, list, num, record, symbol, track, Cx, Fields, Limit};
 use crate::diag::Diagnostic;
 use crate::ir::{ClosedLoop, Effect, FieldSpans, LoopSubject, StiffnessKind};
-use crate::resolve::builtins::PHYSICS;
 use crate::resolve::value::{Record, VKind, Value};
 use crate::units::Dim;
-use dvti_loop::effects::dynamic::{DippedJointSettings, DynamicCandidate, WheelFlatSettings};
-use dvti_loop::effects::{
-    BendingSettings, InstrumentSettings, ProgressiveSettings, ShearSettings, VoidSettings,
-};
+use dvti_loop::effects::registry;
+use dvti_loop::effects::settings::{Dimension, Range, SettingKind};
+use dvti_loop::effects::{SettingSpec, SettingValue, Settings};
 use dvti_loop::Candidate;
 
-/// An `effect` block.
+/// An `effect` block: its `physics` picks dvti-loop's registry entry, whose settings table
+/// types every other field (dimension, range, default, example).
 pub(crate) fn effect(cx: &mut Cx<'_>, rec: &Record) -> Option<Effect> {
     let mut f = Fields::new(rec);
+    let names = registry::physics_names();
     let physics = f
         .req(cx, "physics", "support_gap")
-        .and_then(|v| symbol(cx, v, "physics", PHYSICS));
+        .and_then(|v| symbol(cx, v, "physics", &names));
+    let name = rec.name.clone().unwrap_or_else(|| "effect".into());
     // Read every field before giving up, so one pass reports all problems.
-    let candidate = physics.and_then(|p| settings(cx, &mut f, p));
+    let candidate = physics.and_then(|p| settings(cx, &mut f, &name, p));
     let field_spans = f.finish(cx);
     Some(Effect {
-        name: rec.name.clone().unwrap_or_else(|| "effect".into()),
+        name,
         candidate: candidate?,
         span: decl_span(rec),
         field_spans,
     })
 }
 
-/// The settings of one physics.
-fn settings(cx: &mut Cx<'_>, f: &mut Fields<'_>, physics: &str) -> Option<Candidate> {
-    Some(match physics {
-        "support_gap" => {
-            let d = VoidSettings::default();
-            let max_gap = f.num_or(
-                cx,
-                "max_gap",
-                Dim::LENGTH,
-                Limit::Positive,
-                "3 mm",
-                d.max_gap,
-            );
-            let initial_gap = f.num_or(
-                cx,
-                "initial_gap",
-                Dim::LENGTH,
-                Limit::Positive,
-                "0.1 mm",
-                d.initial_gap,
-            );
-            let screen = f.count_or(cx, "screen_seats", 1, d.screen_seats as u64);
-            let levels = f.count_or(cx, "needs_load_levels", 1, d.needs_load_levels as u64);
-            Candidate::VoidedSleeper(VoidSettings {
-                max_gap: max_gap?,
-                initial_gap: initial_gap?,
-                screen_seats: usize::try_from(screen?).ok()?,
-                needs_load_levels: usize::try_from(levels?).ok()?,
-            })
+/// The language's dimension of a setting's dimension.
+fn dim_of(d: Dimension) -> Dim {
+    match d {
+        Dimension::None => Dim::NONE,
+        Dimension::Length => Dim::LENGTH,
+        Dimension::Stiffness => Dim::STIFFNESS,
+        Dimension::Time => Dim::TIME,
+    }
+}
+
+/// The language's limit of a setting's range.
+fn limit_of(r: Range) -> Limit {
+    match r {
+        Range::Any => Limit::Any,
+        Range::Positive => Limit::Positive,
+    }
+}
+
+/// One setting of the table, or its default when the block does not set it.
+fn setting(cx: &mut Cx<'_>, f: &mut Fields<'_>, spec: &SettingSpec) -> Option<SettingValue> {
+    let default = spec.default.value();
+    let (key, ex) = (spec.name, spec.example);
+    Some(match (spec.kind, default) {
+        (SettingKind::Number(d, r), SettingValue::Number(v)) => {
+            SettingValue::Number(f.num_or(cx, key, dim_of(d), limit_of(r), ex, v)?)
         }
-        "progressive_layer" => {
-            let d = ProgressiveSettings::default();
-            let b = bounds_or(cx, f, "beta_bounds", Dim::NONE, "-0.3 .. 10", d.beta_bounds);
-            let init = f.num_or(
-                cx,
-                "initial_beta",
-                Dim::NONE,
-                Limit::Any,
-                "0.2",
-                d.initial_beta,
-            );
-            let dref = f.num_or(
-                cx,
-                "delta_ref",
-                Dim::LENGTH,
-                Limit::Positive,
-                "1 mm",
-                d.delta_ref,
-            );
-            let levels = f.count_or(cx, "needs_load_levels", 1, d.needs_load_levels as u64);
-            Candidate::Progressive(ProgressiveSettings {
-                beta_bounds: b?,
-                initial_beta: init?,
-                delta_ref: dref?,
-                needs_load_levels: usize::try_from(levels?).ok()?,
-            })
+        (SettingKind::Count { min }, SettingValue::Count(v)) => {
+            let n = f.count_or(cx, key, min, v as u64)?;
+            SettingValue::Count(usize::try_from(n).ok()?)
         }
-        "pasternak_shear" => {
-            let d = ShearSettings::default();
-            let b = bounds_or(
-                cx,
-                f,
-                "bounds",
-                Dim::STIFFNESS,
-                "0.1 MN/m .. 2000 MN/m",
-                d.bounds,
-            );
-            let init = match f.opt("initial") {
-                None => Some(d.initial.clone()),
-                Some(v) => super::num_list(
-                    cx,
-                    v,
-                    Dim::STIFFNESS,
-                    Limit::Positive,
-                    "initial",
-                    "[5 MN/m, 78 MN/m]",
-                ),
-            };
-            Candidate::ShearCoupling(ShearSettings {
-                bounds: b?,
-                initial: init?,
-            })
+        (SettingKind::Bounds(d), SettingValue::Bounds(lo, hi)) => {
+            let (lo, hi) = bounds_or(cx, f, key, dim_of(d), ex, (lo, hi))?;
+            SettingValue::Bounds(lo, hi)
         }
-        "bending_factor" => {
-            let d = BendingSettings::default();
-            let b = bounds_or(cx, f, "bounds", Dim::NONE, "0.2 .. 5", d.bounds);
-            Candidate::BendingFactor(BendingSettings { bounds: b? })
+        (SettingKind::List(d, r), default) => match f.opt(key) {
+            None => default,
+            Some(v) => SettingValue::List(super::num_list(cx, v, dim_of(d), limit_of(r), key, ex)?),
+        },
+        (SettingKind::Flag, default) => match f.opt(key) {
+            None => default,
+            Some(v) => SettingValue::Flag(flag(cx, v, key)?),
+        },
+        // A table whose default does not match its kind is a bug of the effect's table,
+        // caught by dvti-loop's registry test; report it rather than guess.
+        (_, other) => {
+            cx.err(
+                Diagnostic::error(
+                    "wrong_type",
+                    format!("the default of `{key}` ({other:?}) does not match its kind"),
+                )
+                .with_help("this is a defect of the effect's settings table"),
+            );
+            return None;
         }
-        "reference_foot" => {
-            let d = InstrumentSettings::default();
-            let w = bounds_or(cx, f, "weight_bounds", Dim::NONE, "0 .. 1", d.weight_bounds);
-            let maxd = f.num_or(
-                cx,
-                "max_distance",
-                Dim::LENGTH,
-                Limit::Positive,
-                "6 m",
-                d.max_distance,
-            );
-            let step = f.num_or(
-                cx,
-                "distance_step",
-                Dim::LENGTH,
-                Limit::Positive,
-                "0.3 m",
-                d.distance_step,
-            );
-            let starts = f.count_or(cx, "starts", 1, d.starts as u64);
-            Candidate::InstrumentReference(InstrumentSettings {
-                weight_bounds: w?,
-                max_distance: maxd?,
-                distance_step: step?,
-                starts: usize::try_from(starts?).ok()?,
-            })
-        }
-        "periodic_flat" => {
-            let d = WheelFlatSettings::default();
-            let depth = f.num_or(
-                cx,
-                "max_depth",
-                Dim::LENGTH,
-                Limit::Positive,
-                "3 mm",
-                d.max_depth,
-            );
-            let harmonics = f.count_or(cx, "harmonics", 1, d.harmonics as u64);
-            let steps = f.count_or(cx, "depth_steps", 1, d.depth_steps as u64);
-            let grid = f.count_or(cx, "position_grid", 1, d.position_grid as u64);
-            Candidate::Dynamic(DynamicCandidate::WheelFlat(WheelFlatSettings {
-                max_depth: depth?,
-                harmonics: usize::try_from(harmonics?).ok()?,
-                depth_steps: usize::try_from(steps?).ok()?,
-                position_grid: usize::try_from(grid?).ok()?,
-            }))
-        }
-        "sleeper_passing" => Candidate::Dynamic(DynamicCandidate::DiscreteSupport),
-        "local_transient" => {
-            let d = DippedJointSettings::default();
-            let depth = f.num_or(
-                cx,
-                "max_depth",
-                Dim::LENGTH,
-                Limit::Positive,
-                "2 mm",
-                d.max_depth,
-            );
-            let lengths = match f.opt("lengths") {
-                None => Some(d.lengths.clone()),
-                Some(v) => super::num_list(
-                    cx,
-                    v,
-                    Dim::LENGTH,
-                    Limit::Positive,
-                    "lengths",
-                    "[0.3 m, 0.6 m, 1.2 m]",
-                ),
-            };
-            let grid = f.count_or(cx, "position_grid", 2, d.position_grid as u64);
-            let steps = f.count_or(cx, "depth_steps", 1, d.depth_steps as u64);
-            let block = f.num_or(
-                cx,
-                "cv_block",
-                Dim::TIME,
-                Limit::Positive,
-                "10 ms",
-                d.cv_block,
-            );
-            let dominance = f.num_or(
-                cx,
-                "min_dominance",
-                Dim::NONE,
-                Limit::Positive,
-                "4",
-                d.min_dominance,
-            );
-            Candidate::Dynamic(DynamicCandidate::DippedJoint(DippedJointSettings {
-                max_depth: depth?,
-                lengths: lengths?,
-                position_grid: usize::try_from(grid?).ok()?,
-                depth_steps: usize::try_from(steps?).ok()?,
-                cv_block: block?,
-                min_dominance: dominance?,
-            }))
-        }
-        _ => Candidate::Dynamic(DynamicCandidate::StiffnessTransition),
     })
+}
+
+/// `true` or `false`.
+fn flag(cx: &mut Cx<'_>, v: &Value, key: &str) -> Option<bool> {
+    match &v.kind {
+        VKind::Bool(x) => Some(*x),
+        VKind::Error => None,
+        _ => {
+            cx.err(
+                Diagnostic::error(
+                    "wrong_type",
+                    format!("`{key}` must be true or false, found {}", v.describe()),
+                )
+                .with_label(v.span, format!("this is {}", v.describe()))
+                .with_help(format!("write `{key} = true` or `{key} = false`")),
+            );
+            None
+        }
+    }
+}
+
+/// The candidate of one physics from its settings table (every field read, in table order).
+fn settings(
+    cx: &mut Cx<'_>,
+    f: &mut Fields<'_>,
+    name: &str,
+    physics: &str,
+) -> Option<Candidate> {
+    let (_, entry) = registry::entry_of(physics)?;
+    let mut values = Settings::default();
+    let mut ok = true;
+    for spec in entry.settings {
+        match setting(cx, f, spec) {
+            Some(v) => values.set(spec.name, v),
+            None => ok = false,
+        }
+    }
+    if !ok {
+        return None;
+    }
+    // The settings' consistency (e.g. a start inside its bounds) is checked when the loop
+    // runs, as for every other solver parameter.
+    match registry::build_unchecked(name, physics, values) {
+        Ok(c) => Some(c),
+        Err(e) => {
+            cx.err(
+                Diagnostic::error("wrong_type", format!("effect `{name}`: {e}"))
+                    .with_help("check the effect's settings against stdlib/effects.dvti"),
+            );
+            None
+        }
+    }
 }
 
 /// `wheel_load_series(file, wheel = "ws1.right", filtered = true)`.

@@ -13,10 +13,12 @@
 pub mod bending;
 pub mod dynamic;
 pub mod instrument;
+pub mod load_position;
 pub mod progressive;
 pub mod registry;
 pub mod settings;
 pub mod shear;
+pub mod station_offset;
 pub mod void;
 
 pub use settings::{SettingSpec, SettingValue, Settings};
@@ -41,6 +43,8 @@ pub struct ProposeCx<'c, 'p> {
     pub evaluator: &'c mut Evaluator<'p>,
     /// The candidate's declared name.
     pub name: &'c str,
+    /// Standard deviation of the measurement noise (m), for regularisation by a prior.
+    pub noise_sd: f64,
 }
 
 /// One starting point of a static effect on top of the current model.

@@ -5,7 +5,8 @@
 
 use super::dynamic::{detected, dipped_joint, wheel_flat};
 use super::settings::{SettingSpec, SettingValue, Settings};
-use super::{bending, instrument, progressive, shear, void, Candidate, Effect};
+use super::{bending, instrument, load_position, progressive, shear, station_offset, void};
+use super::{Candidate, Effect};
 use crate::error::{param, LoopResult};
 use std::sync::Arc;
 
@@ -75,6 +76,12 @@ pub const REGISTRY: &[Entry] = &[
     entry(instrument::PHYSICS, "instrument_reference", Kind::Static, instrument::SETTINGS, |s| {
         fixed(instrument::InstrumentSettings::from_settings(s))
     }),
+    entry(station_offset::PHYSICS, "measurement_offset", Kind::Static, station_offset::SETTINGS, |s| {
+        fixed(station_offset::StationOffsetSettings::from_settings(s))
+    }),
+    entry(load_position::PHYSICS, "load_position", Kind::Static, load_position::SETTINGS, |s| {
+        fixed(load_position::LoadPositionSettings::from_settings(s))
+    }),
     entry(detected::DISCRETE_SUPPORT, "discrete_support", Kind::Dynamic, detected::SETTINGS, |_| {
         dynamic(Ok(detected::Detected {
             test: "sleeper_passing",
@@ -105,18 +112,24 @@ pub fn physics_names() -> Vec<&'static str> {
 
 /// The candidate `name` of `physics` with `settings` (validated).
 pub fn build(name: &str, physics: &str, settings: Settings) -> LoopResult<Candidate> {
+    let c = build_unchecked(name, physics, settings)?;
+    c.validate()?;
+    Ok(c)
+}
+
+/// The candidate `name` of `physics` with `settings`, not yet validated (the language
+/// builds it while typing; the loop validates every candidate before it runs).
+pub fn build_unchecked(name: &str, physics: &str, settings: Settings) -> LoopResult<Candidate> {
     let (slot, e) = entry_of(physics)
         .ok_or_else(|| param("physics", format!("no effect has the physics `{physics}`")))?;
     let effect = (e.build)(&settings)?;
-    let c = Candidate {
+    Ok(Candidate {
         name: name.to_string(),
         physics: e.physics,
         settings,
         effect,
         slot,
-    };
-    c.validate()?;
-    Ok(c)
+    })
 }
 
 /// The library block `library` with the defaults of its table and `overrides`.

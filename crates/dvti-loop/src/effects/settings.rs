@@ -75,7 +75,7 @@ impl Serialize for SettingValue {
 }
 
 /// The default of a setting (a `const`-friendly form of [`SettingValue`]).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy)]
 pub enum DefaultValue {
     /// A quantity.
     Number(f64),
@@ -106,7 +106,7 @@ impl DefaultValue {
 }
 
 /// One row of an effect's settings table.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy)]
 pub struct SettingSpec {
     /// Field name in the `effect` block.
     pub name: &'static str,
