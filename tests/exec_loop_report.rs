@@ -18,7 +18,7 @@ use dvti::syntax::Span;
 use dvti_fem::benkelman::{DeflectionData, DeflectionPoint};
 use dvti_loop::dynamic_loop::{run_dynamic_loop, DynamicParams};
 use dvti_loop::effects::dynamic::{
-    DynamicCandidate, DynamicSetup, WheelFlat, WheelLoadModel, WheelLoadSeries,
+    DynamicSetup, WheelFlat, WheelLoadModel, WheelLoadSeries,
 };
 use dvti_loop::report::RowStatus;
 use dvti_loop::select::{run_loop, LoopParams, LoopSetup};
@@ -262,7 +262,7 @@ fn dynamic_loop_report_with_a_wheel_flat() {
         values: measured.clone(),
     };
     let model = LinearWheel { substeps: 3 };
-    let candidates = DynamicCandidate::library();
+    let candidates = dvti_loop::Candidate::dynamic_library();
     let (report, _) = run_dynamic_loop(
         &series,
         &model,

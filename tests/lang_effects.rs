@@ -3,8 +3,7 @@
 
 use dvti::ir::LoopSubject;
 use dvti::resolve::{check_files, check_source};
-use dvti_loop::effects::dynamic::DynamicCandidate;
-use dvti_loop::effects::VoidSettings;
+use dvti_loop::effects::{void, SettingValue, Settings};
 use dvti_loop::Candidate;
 
 /// stdlib/effects.dvti declares exactly dvti-loop's library, with its default settings, in
@@ -15,11 +14,7 @@ fn stdlib_effects_are_the_loop_library() {
     assert!(!checked.has_errors(), "{:?}", checked.diagnostics);
     let effects = &checked.modules[0].effects;
     let mut want = Candidate::static_library();
-    want.extend(
-        DynamicCandidate::library()
-            .into_iter()
-            .map(Candidate::Dynamic),
-    );
+    want.extend(Candidate::dynamic_library());
     let got: Vec<&Candidate> = effects.iter().map(|e| &e.candidate).collect();
     assert_eq!(got, want.iter().collect::<Vec<_>>());
     // Block names are the candidates' names.
@@ -69,12 +64,10 @@ effect wide_void extends effects.voided_sleeper {
     assert!(!checked.has_errors(), "{:?}", checked.diagnostics);
     let e = &checked.modules[0].effects[0];
     assert_eq!(e.name, "wide_void");
+    let settings = Settings::defaults(void::SETTINGS).with("max_gap", SettingValue::Number(6e-3));
     assert_eq!(
         e.candidate,
-        Candidate::VoidedSleeper(VoidSettings {
-            max_gap: 6e-3,
-            ..VoidSettings::default()
-        })
+        Candidate::new("wide_void", void::PHYSICS, settings).unwrap()
     );
 }
 
@@ -96,7 +89,7 @@ fn the_real_data_loops_resolve() {
         ]
     );
     for l in loops {
-        assert_eq!(l.candidates.len(), 9);
+        assert_eq!(l.candidates.len(), 11);
         assert!((l.resolution - 1e-5).abs() < 1e-18);
         assert!((l.min_cv_reduction - 0.05).abs() < 1e-15);
         assert_eq!(l.max_delta_bic, -10.0);

@@ -14,10 +14,11 @@ mod cosim_fixture;
 #[path = "../../dvti-dyn/tests/common/mod.rs"]
 mod loco;
 
+use dvti_loop::effects::{registry, Candidate, SettingValue};
 use cosim_fixture::{ballasted_modal_track, n_samples, run_params, DIST, FS, NOISE, SPEED, WHEEL};
 use dvti_dyn::{simulate, CosimParams, ModesParams, RailInput, TrackModel, WheelExcitation};
 use dvti_loop::dynamic_loop::{run_dynamic_loop, DynamicParams};
-use dvti_loop::effects::dynamic::{DynamicCandidate, WheelFlatSettings, WheelLoadSeries};
+use dvti_loop::effects::dynamic::WheelLoadSeries;
 use dvti_loop::CosimWheelLoad;
 use loco::{locomotive_bobo, LocoInterpretation, WHEEL_RADIUS};
 use rand::{RngExt, SeedableRng};
@@ -86,16 +87,22 @@ fn main() {
     let setup = model
         .dynamic_setup(None, &ModesParams::default())
         .expect("setup");
-    let candidates: Vec<DynamicCandidate> = DynamicCandidate::library()
+    let candidates: Vec<Candidate> = Candidate::dynamic_library()
         .into_iter()
-        .map(|c| match c {
-            DynamicCandidate::WheelFlat(_) => DynamicCandidate::WheelFlat(WheelFlatSettings {
-                max_depth: 1.5e-3,
-                harmonics: 40,
-                depth_steps: 14,
-                position_grid: 9,
-            }),
-            other => other,
+        .map(|c| {
+            if c.name != "wheel_flat" {
+                return c;
+            }
+            registry::candidate(
+                "wheel_flat",
+                &[
+                    ("max_depth", SettingValue::Number(1.5e-3)),
+                    ("harmonics", SettingValue::Count(40)),
+                    ("depth_steps", SettingValue::Count(14)),
+                    ("position_grid", SettingValue::Count(9)),
+                ],
+            )
+            .expect("wheel flat settings")
         })
         .collect();
     let t1 = Instant::now();

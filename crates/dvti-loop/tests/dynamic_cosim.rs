@@ -20,11 +20,12 @@ mod cosim_fixture;
 #[path = "../../dvti-dyn/tests/common/mod.rs"]
 mod loco;
 
+use dvti_loop::effects::{registry, Candidate, SettingValue};
 use cosim_fixture::{n_samples, rails_with, run_params, DIST, FS, NOISE, SPEED, WHEEL};
 use dvti_dyn::{simulate, CosimParams, ModesParams, WheelExcitation};
 use dvti_loop::dynamic_loop::{run_dynamic_loop, DynamicParams, DynamicReport, DynamicStats};
 use dvti_loop::effects::dynamic::{
-    DynamicCandidate, DynamicSetup, WheelFlatSettings, WheelLoadSeries,
+    DynamicSetup, WheelLoadSeries,
 };
 use dvti_loop::CosimWheelLoad;
 use loco::{locomotive_bobo, LocoInterpretation, WHEEL_RADIUS};
@@ -98,17 +99,23 @@ fn model() -> (CosimWheelLoad, DynamicSetup) {
 /// flat and p = 0.58 for noise only. (160 harmonics, to 890 Hz, would flag noise only too:
 /// near the ≈ 600 Hz wheel–rail contact resonance the fitting model's step differs from
 /// the truth's.)
-fn candidates() -> Vec<DynamicCandidate> {
-    DynamicCandidate::library()
+fn candidates() -> Vec<Candidate> {
+    Candidate::dynamic_library()
         .into_iter()
-        .map(|c| match c {
-            DynamicCandidate::WheelFlat(_) => DynamicCandidate::WheelFlat(WheelFlatSettings {
-                max_depth: 1.5e-3,
-                harmonics: 40,
-                depth_steps: 14,
-                position_grid: 9,
-            }),
-            other => other,
+        .map(|c| {
+            if c.name != "wheel_flat" {
+                return c;
+            }
+            registry::candidate(
+                "wheel_flat",
+                &[
+                    ("max_depth", SettingValue::Number(1.5e-3)),
+                    ("harmonics", SettingValue::Count(40)),
+                    ("depth_steps", SettingValue::Count(14)),
+                    ("position_grid", SettingValue::Count(9)),
+                ],
+            )
+            .expect("wheel flat settings")
         })
         .collect()
 }

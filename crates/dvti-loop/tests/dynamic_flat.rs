@@ -12,7 +12,7 @@
 
 use dvti_loop::dynamic_loop::{run_dynamic_loop, DynamicParams};
 use dvti_loop::effects::dynamic::{
-    DynamicCandidate, DynamicSetup, WheelFlat, WheelLoadModel, WheelLoadSeries,
+    DynamicSetup, WheelFlat, WheelLoadModel, WheelLoadSeries,
 };
 use dvti_loop::LoopResult;
 use rand::{RngExt, SeedableRng};
@@ -175,7 +175,7 @@ fn wheel_flat_is_found_and_sized() {
         &m,
         &model,
         &setup(),
-        &DynamicCandidate::library(),
+        &dvti_loop::Candidate::dynamic_library(),
         &DynamicParams::default(),
     )
     .unwrap();
@@ -242,7 +242,7 @@ fn no_flat_adds_nothing() {
         &m,
         &model,
         &setup(),
-        &DynamicCandidate::library(),
+        &dvti_loop::Candidate::dynamic_library(),
         &DynamicParams::default(),
     )
     .unwrap();

@@ -15,11 +15,12 @@ mod cosim_fixture;
 #[path = "../../dvti-dyn/tests/common/mod.rs"]
 mod loco;
 
+use dvti_loop::effects::{registry, Candidate, SettingValue};
 use cosim_fixture::{n_samples, rails_with, run_params, DIST, FS, LEAD, NOISE, SPEED, WHEEL};
 use dvti_dyn::{simulate, CosimParams, ModesParams, Profile, WheelExcitation};
 use dvti_loop::dynamic_loop::{run_dynamic_loop, DynamicParams, DynamicReport};
 use dvti_loop::effects::dynamic::{
-    DynamicCandidate, DynamicSetup, RailDip, WheelFlatSettings, WheelLoadModel, WheelLoadSeries,
+    DynamicSetup, RailDip, WheelLoadModel, WheelLoadSeries,
 };
 use dvti_loop::report::RowStatus;
 use dvti_loop::CosimWheelLoad;
@@ -110,17 +111,23 @@ fn model() -> (CosimWheelLoad, DynamicSetup) {
 
 /// The library with the coarser flat search of `tests/dynamic_cosim.rs` (and its 40
 /// revolution harmonics, reasons there); the dipped joint with its defaults.
-fn candidates() -> Vec<DynamicCandidate> {
-    DynamicCandidate::library()
+fn candidates() -> Vec<Candidate> {
+    Candidate::dynamic_library()
         .into_iter()
-        .map(|c| match c {
-            DynamicCandidate::WheelFlat(_) => DynamicCandidate::WheelFlat(WheelFlatSettings {
-                max_depth: 1.5e-3,
-                harmonics: 40,
-                depth_steps: 14,
-                position_grid: 9,
-            }),
-            other => other,
+        .map(|c| {
+            if c.name != "wheel_flat" {
+                return c;
+            }
+            registry::candidate(
+                "wheel_flat",
+                &[
+                    ("max_depth", SettingValue::Number(1.5e-3)),
+                    ("harmonics", SettingValue::Count(40)),
+                    ("depth_steps", SettingValue::Count(14)),
+                    ("position_grid", SettingValue::Count(9)),
+                ],
+            )
+            .expect("wheel flat settings")
         })
         .collect()
 }

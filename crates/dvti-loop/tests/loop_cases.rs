@@ -10,7 +10,7 @@
 mod common;
 
 use common::*;
-use dvti_loop::effects::Candidate;
+use dvti_loop::effects::{registry, Candidate, SettingValue};
 use dvti_loop::measured::NoiseModel;
 use dvti_loop::report::{LoopReport, RowStatus};
 use dvti_loop::select::{run_loop, LoopParams, LoopSetup};
@@ -250,16 +250,17 @@ fn pure_noise_adds_nothing() {
 
 /// A fit that cannot converge within its step limit is shown as such in the evidence table,
 /// never dropped: with one LM step allowed every fitted candidate row is NotConverged and
-/// not eligible, and all five candidates are listed.
+/// not eligible, and every candidate of the library is listed.
 #[test]
 fn non_converged_fits_are_shown() {
     let t = Truth::section(vec![100e3], TruthEffect::Shear(78e6), 17);
     let d = parse(&csv_text(&t), 100e3);
     let mut p = params();
     p.fit.max_iterations = 1;
-    let (r, _) = run_loop(&d, &LoopSetup::default(), &Candidate::static_library(), &p).unwrap();
+    let library = Candidate::static_library();
+    let (r, _) = run_loop(&d, &LoopSetup::default(), &library, &p).unwrap();
     let rows = &r.rounds[0].rows;
-    assert_eq!(rows.len(), 5);
+    assert_eq!(rows.len(), library.len());
     let fitted: Vec<_> = rows
         .iter()
         .filter(|x| !matches!(x.status, RowStatus::NotIdentifiable))
@@ -270,4 +271,118 @@ fn non_converged_fits_are_shown() {
         assert!(!row.meets_margin && row.verdict.contains("did not converge"));
     }
     assert!(r.chosen.is_empty());
+}
+
+/// The chosen estimates of candidate `name` against the truth per core seat: (truth,
+/// estimate) for every line's parameter.
+fn recovered(r: &LoopReport, t: &Truth, name: &str, truth: &[f64], scale: f64) -> Vec<(f64, f64)> {
+    r.chosen
+        .iter()
+        .filter(|c| c.candidate == name)
+        .flat_map(|c| c.parameters.iter())
+        .filter_map(|p| {
+            let core = usize::try_from((p.seat? - t.first_seat) / 2).ok()?;
+            Some((truth[core], p.value * scale))
+        })
+        .collect()
+}
+
+/// RMS and largest |estimate − truth| of pairs.
+fn errors(pairs: &[(f64, f64)]) -> (f64, f64) {
+    let n = pairs.len().max(1) as f64;
+    let rms = (pairs.iter().map(|(a, b)| (a - b).powi(2)).sum::<f64>() / n).sqrt();
+    let max = pairs.iter().map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    (rms, max)
+}
+
+/// The measurement process: every station (loaded seat) reads with its own zero, offsets
+/// of sd 0.03 mm (≤ 0.08 mm), one load level. measurement_offset is chosen (alone), every
+/// line's offset comes back (RMS error ≤ 0.004 mm, largest ≤ 0.015 mm: a line's 9 readings
+/// give an offset to σ/√9 ≈ 0.0016 mm, the loaded seat's stiffness and the prior's shrinkage
+/// take some more) and the error falls to the noise level.
+#[test]
+fn station_zero_offsets() {
+    let truth = gaussian(75, 0.03e-3, 0.08e-3, 31);
+    let t = Truth::section(vec![100e3], TruthEffect::StationOffsets(truth.clone()), 18);
+    let r = run(&t);
+    let (before, after) = summary("station offsets", &r, &worst_before(&r));
+    assert_eq!(chosen_names(&r), vec!["measurement_offset"]);
+    let pairs = recovered(&r, &t, "measurement_offset", &truth, 1e-3);
+    assert_eq!(pairs.len(), 75, "one offset per station");
+    let (rms, max) = errors(&pairs);
+    println!("offsets: RMS error {:.4} mm, largest {:.4} mm", rms * 1e3, max * 1e3);
+    assert!(rms <= 0.004e-3 && max <= 0.015e-3, "RMS {rms}, max {max}");
+    assert!(r.before.rms > 2.0 * r.noise_sd, "the case must need the effect");
+    assert_noise_level("station offsets", &r, before, after);
+}
+
+/// The load position, one shift per line (sd 60 mm, ≤ 150 mm), one load level:
+/// load_position is chosen (alone), the shifts come back with an RMS error ≤ 15 mm (the
+/// prior of 50 mm and the seat stiffness share what a line says about its shift) and the
+/// error falls to the noise level.
+#[test]
+fn load_shift_per_line() {
+    let truth = gaussian(75, 0.06, 0.15, 32);
+    let t = Truth::section(vec![100e3], TruthEffect::LoadShifts(truth.clone()), 19);
+    let r = run(&t);
+    let (before, after) = summary("line shifts", &r, &worst_before(&r));
+    assert_eq!(chosen_names(&r), vec!["load_position"]);
+    let pairs = recovered(&r, &t, "load_position", &truth, 1.0);
+    assert_eq!(pairs.len(), 75, "one shift per line");
+    let (rms, max) = errors(&pairs);
+    println!("shifts: RMS error {:.1} mm, largest {:.1} mm", rms * 1e3, max * 1e3);
+    assert!(rms <= 0.015, "RMS {rms} m");
+    assert_noise_level("line shifts", &r, before, after);
+}
+
+/// One shift common to the section (120 mm toward higher seats), with the block's
+/// `common = true`: chosen alone, the shift within 5 mm.
+#[test]
+fn load_shift_common_to_the_section() {
+    let t = Truth::section(vec![100e3], TruthEffect::LoadShifts(vec![0.12; 75]), 20);
+    let d = parse(&csv_text(&t), 100e3);
+    let library: Vec<Candidate> = Candidate::static_library()
+        .into_iter()
+        .map(|c| {
+            if c.name != "load_position" {
+                return c;
+            }
+            registry::candidate("load_position", &[("common", SettingValue::Flag(true))])
+                .unwrap()
+        })
+        .collect();
+    let (r, _) = run_loop(&d, &LoopSetup::default(), &library, &params()).unwrap();
+    let (before, after) = summary("common shift", &r, &worst_before(&r));
+    assert_eq!(chosen_names(&r), vec!["load_position"]);
+    let p = &r.chosen[0].parameters;
+    assert_eq!(p.len(), 1);
+    assert!((p[0].value - 0.12).abs() <= 0.005, "shift {} m", p[0].value);
+    assert_noise_level("common shift", &r, before, after);
+}
+
+/// Null tests of the two: on pure noise the residual is not even flagged (no candidate is
+/// fitted), and where it is flagged by another effect (shear coupling) neither is chosen
+/// and neither beats that effect's held-out error in the first round.
+#[test]
+fn offsets_and_shifts_are_not_proposed_without_them() {
+    let ours = ["measurement_offset", "load_position"];
+    let t = Truth::section(vec![100e3], TruthEffect::None, 21);
+    let r = run(&t);
+    assert!(r.chosen.is_empty(), "chose {:?}", chosen_names(&r));
+    for row in r.rounds.iter().flat_map(|x| &x.rows) {
+        assert!(!row.meets_margin, "noise: {} {}", row.candidate, row.verdict);
+    }
+    let mut t = Truth::section(vec![100e3], TruthEffect::Shear(78e6), 22);
+    t.first_seat = 2;
+    t.toward_lower = false;
+    let r = run(&t);
+    assert_eq!(chosen_names(&r), vec!["sleeper_shear_coupling"]);
+    let rows = &r.rounds[0].rows;
+    let cv = |n: &str| rows.iter().find(|x| x.candidate == n).and_then(|x| x.cv_rms);
+    let shear = cv("sleeper_shear_coupling").expect("shear fitted");
+    for name in ours {
+        let row = rows.iter().find(|x| x.candidate == name).unwrap();
+        println!("shear data: {name}: {:?} {}", row.status, row.verdict);
+        assert!(row.cv_rms.is_none_or(|c| c > shear), "{name} beats the true effect");
+    }
 }

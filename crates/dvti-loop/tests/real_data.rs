@@ -72,7 +72,11 @@ fn loop_on_the_real_files() {
             }
             println!("    → {}", round.decision);
             if !round.rows.is_empty() {
-                assert_eq!(round.rows.len(), 5, "{name}: every candidate has a row");
+                assert_eq!(
+                    round.rows.len(),
+                    Candidate::static_library().len(),
+                    "{name}: every candidate has a row"
+                );
                 for n in ["voided_sleeper", "progressive_stiffness"] {
                     let row = round.rows.iter().find(|x| x.candidate == n).unwrap();
                     assert_eq!(row.status, RowStatus::NotIdentifiable, "{name}: {n}");

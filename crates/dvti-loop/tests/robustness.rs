@@ -6,7 +6,7 @@ mod common;
 
 use common::*;
 use dvti_fem::benkelman::{DeflectionData, DeflectionPoint};
-use dvti_loop::effects::{Candidate, VoidSettings};
+use dvti_loop::effects::{registry, Candidate, SettingValue};
 use dvti_loop::measured::NoiseModel;
 use dvti_loop::report::RowStatus;
 use dvti_loop::select::{run_loop, LoopParams, LoopSetup};
@@ -94,11 +94,16 @@ fn invalid_settings_are_named() {
     )
     .unwrap_err();
     assert!(matches!(e, LoopError::Param { name: "folds", .. }), "{e}");
-    let bad_cand = [Candidate::VoidedSleeper(VoidSettings {
-        max_gap: -1.0,
-        ..Default::default()
-    })];
+    // Built unchecked as the language does, so that the loop's own validation is tested.
+    let settings = dvti_loop::effects::Settings::defaults(dvti_loop::effects::void::SETTINGS)
+        .with("max_gap", SettingValue::Number(-1.0));
+    let bad_cand =
+        [registry::build_unchecked("voided_sleeper", "support_gap", settings).unwrap()];
     let e = run_loop(&d, &LoopSetup::default(), &bad_cand, &LoopParams::default()).unwrap_err();
+    assert!(e.to_string().contains("void.max_gap"), "{e}");
+    // The checked constructor refuses it as well, naming the setting.
+    let e = registry::candidate("voided_sleeper", &[("max_gap", SettingValue::Number(-1.0))])
+        .unwrap_err();
     assert!(e.to_string().contains("void.max_gap"), "{e}");
 }
 

@@ -36,6 +36,19 @@ pub enum TruthEffect {
     ProgressivePad(f64, f64),
     /// Benkelman foot at `distance` (m, along the lines) with `weight`.
     Instrument { weight: f64, distance: f64 },
+    /// A zero offset (m) of every reading of the lines loaded at each core seat.
+    StationOffsets(Vec<f64>),
+    /// The wheel load of the lines loaded at each core seat stands this far (m, along x)
+    /// from the seat.
+    LoadShifts(Vec<f64>),
+}
+
+/// `n` Gaussian values of standard deviation `sd`, each limited to ±`limit` (seeded).
+pub fn gaussian(n: usize, sd: f64, limit: f64, seed: u64) -> Vec<f64> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..n)
+        .map(|_| (sd * normal(&mut rng)).clamp(-limit, limit))
+        .collect()
 }
 
 /// Configuration of a generated file.
@@ -278,14 +291,24 @@ fn solve_truth(t: &Truth) -> Vec<Vec<Vec<f64>>> {
                 }
             }
         }
-        TruthEffect::None | TruthEffect::Instrument { .. } => {
+        TruthEffect::None
+        | TruthEffect::Instrument { .. }
+        | TruthEffect::StationOffsets(_)
+        | TruthEffect::LoadShifts(_) => {
             let mut solver = StaticSolver::new(&track, &mesh).unwrap();
             let dir = if t.toward_lower { -1.0 } else { 1.0 };
             for (q, &f) in t.loads.iter().enumerate() {
                 for l in 0..n {
+                    // The point load anywhere on the truth's finer mesh (its own shape
+                    // functions), the offset added to the reading.
+                    let (shift, zero) = match &t.effect {
+                        TruthEffect::LoadShifts(s) => (s[l], 0.0),
+                        TruthEffect::StationOffsets(o) => (0.0, o[l]),
+                        _ => (0.0, 0.0),
+                    };
                     let sol = solver
                         .solve(&[PointLoad {
-                            x: track.seat_x[l + nb],
+                            x: track.seat_x[l + nb] + shift,
                             force: f,
                         }])
                         .unwrap();
@@ -296,7 +319,7 @@ fn solve_truth(t: &Truth) -> Vec<Vec<Vec<f64>>> {
                                 let xf = track.seat_x[m + nb] + dir * distance;
                                 w - weight * solver.deflection_at(&sol.u, xf).unwrap_or(0.0)
                             }
-                            _ => w,
+                            _ => w + zero,
                         };
                     }
                 }
