@@ -259,8 +259,7 @@ fn calibrate(
                 ..
             }) = other
             {
-                // The IR weighs in m², the FEM crate in mm².
-                params.regularization = regularisation * 1e6;
+                params.regularization = *regularisation;
                 params.max_iterations = *max_iterations;
             } else {
                 note = Some(
@@ -346,8 +345,7 @@ pub fn loop_base(
             max_iterations,
             ..
         }) => {
-            // The IR weighs in m², the FEM crate in mm².
-            params.regularization = regularisation * 1e6;
+            params.regularization = *regularisation;
             params.max_iterations = *max_iterations;
             format!(
                 "Base model: least squares as declared for track `{}`.",

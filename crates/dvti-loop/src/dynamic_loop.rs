@@ -120,6 +120,47 @@ pub fn run_dynamic_loop(
     candidates: &[Candidate],
     params: &DynamicParams,
 ) -> LoopResult<(DynamicReport, DynamicStats)> {
+    run_dynamic_loop_on(measured, BaseModel::new(base), setup, candidates, params)
+}
+
+/// The base model of a dynamic loop, and its prediction when the caller has it already.
+#[derive(Clone, Copy)]
+pub struct BaseModel<'a> {
+    /// The wheel-load model without any candidate effect.
+    pub model: &'a dyn WheelLoadModel,
+    /// Its wheel load without wheel excitation or rail dip (N), one value per measured
+    /// sample, when the caller has simulated it already (e.g. the base co-simulation of the
+    /// scenario); the loop then never runs the base itself.
+    pub prediction: Option<&'a [f64]>,
+}
+
+impl<'a> BaseModel<'a> {
+    /// A base model whose prediction the loop computes (once).
+    pub fn new(model: &'a dyn WheelLoadModel) -> BaseModel<'a> {
+        BaseModel {
+            model,
+            prediction: None,
+        }
+    }
+
+    /// A base model with its prediction already known.
+    pub fn with_prediction(model: &'a dyn WheelLoadModel, prediction: &'a [f64]) -> Self {
+        BaseModel {
+            model,
+            prediction: Some(prediction),
+        }
+    }
+}
+
+/// [`run_dynamic_loop`] on a base model whose prediction may be given: with
+/// `base.prediction` the loop uses it as the base run (its stats then count 0 base runs).
+pub fn run_dynamic_loop_on(
+    measured: &WheelLoadSeries,
+    base: BaseModel<'_>,
+    setup: &DynamicSetup,
+    candidates: &[Candidate],
+    params: &DynamicParams,
+) -> LoopResult<(DynamicReport, DynamicStats)> {
     measured.validate()?;
     setup.validate()?;
     let effects: Vec<(&Candidate, &dyn DynamicEffect)> = candidates
@@ -142,7 +183,10 @@ pub fn run_dynamic_loop(
         .find_map(|(_, e)| e.harmonics())
         .unwrap_or(8);
     // The base prediction, once: every later zero excitation is answered from the cache.
-    let mut cx = DynamicCx::new(base, measured, setup, params);
+    let mut cx = DynamicCx::new(base.model, measured, setup, params);
+    if let Some(known) = base.prediction {
+        cx.seed(&vec![0.0; n], known)?;
+    }
     let base_pred = cx.predict(&vec![0.0; n])?;
     let residual: Vec<f64> = base_pred
         .iter()

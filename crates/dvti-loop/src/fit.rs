@@ -12,6 +12,7 @@ use crate::error::{check_positive, param, LoopError, LoopResult};
 use crate::evaluate::{Evaluation, Evaluator};
 use dvti_fem::seat_fem::StaticModel;
 use crate::params::{FemParam, ParamSpec};
+use dvti_fem::calibrate::least_squares::MM2_PER_M2;
 use serde::{Deserialize, Serialize};
 
 /// Settings of one fit.
@@ -19,7 +20,8 @@ use serde::{Deserialize, Serialize};
 pub struct FitSettings {
     /// Limit on trial steps (accepted + rejected).
     pub max_iterations: usize,
-    /// Tikhonov weight α (mm²) on neighbouring ln-stiffness differences (the calibration's).
+    /// Tikhonov weight α (m², SI) on neighbouring ln-stiffness differences (the
+    /// calibration's); the cost is in mm² inside, α·1e6 there.
     pub regularization: f64,
     /// Stop when an accepted step lowers the cost by less than this fraction.
     pub cost_tolerance: f64,
@@ -33,7 +35,7 @@ impl Default for FitSettings {
     fn default() -> Self {
         FitSettings {
             max_iterations: 80,
-            regularization: 1e-3,
+            regularization: 1e-9,
             cost_tolerance: 1e-9,
             step_tolerance: 1e-7,
             initial_lambda: 1e-3,
@@ -213,7 +215,7 @@ pub fn fit(
     let chain: Vec<usize> = (0..specs.len())
         .filter(|&q| specs[q].kind.is_stiffness())
         .collect();
-    let alpha = settings.regularization;
+    let alpha = settings.regularization * MM2_PER_M2;
     // Ridges toward 0 of the effect parameters that carry a prior (none by default).
     let ridges: Vec<(usize, f64)> = (0..specs.len())
         .filter(|&q| specs[q].ridge > 0.0)

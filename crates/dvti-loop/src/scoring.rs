@@ -61,26 +61,43 @@ pub(crate) fn cross_validate(
     Ok(sse / n.max(1) as f64)
 }
 
-pub(crate) type Scoring<'a> = (&'a FitSettings, &'a FitSettings);
-
 /// A scored candidate model and the model seats it located.
 pub(crate) type ScoredLocated = (Scored, Vec<usize>);
 
+/// What every candidate of one round is scored against: the current model with its
+/// criteria, the data, the fit settings (full and cross-validation), the folds and the
+/// margin.
+pub(crate) struct RoundCx<'r> {
+    pub current: &'r Scored,
+    /// (BIC, AIC) of the current model.
+    pub criteria: (f64, f64),
+    pub prep: &'r Prepared,
+    pub ln_bounds: (f64, f64),
+    pub settings: &'r FitSettings,
+    pub cv_settings: &'r FitSettings,
+    /// Fold of each point and the number of folds.
+    pub folds: (&'r [usize], usize),
+    pub params: &'r LoopParams,
+}
+
 /// Fits, cross-validates and scores one candidate; the row, and the scored model if it was
 /// fitted and converged.
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn evaluate_candidate(
     cand: &Candidate,
-    current: &Scored,
-    (cur_bic, cur_aic): (f64, f64),
+    rx: &RoundCx<'_>,
     ev: &mut Evaluator<'_>,
-    prep: &Prepared,
-    ln_bounds: (f64, f64),
-    (settings, cv_settings): Scoring<'_>,
-    (folds, k_folds): (&[usize], usize),
-    params: &LoopParams,
     stats: &mut LoopStats,
 ) -> LoopResult<(EvidenceRow, Option<ScoredLocated>)> {
+    let RoundCx {
+        current,
+        criteria: (cur_bic, cur_aic),
+        prep,
+        ln_bounds,
+        settings,
+        cv_settings,
+        folds: (folds, k_folds),
+        params,
+    } = *rx;
     let mut row = EvidenceRow {
         candidate: cand.name.clone(),
         status: RowStatus::Fitted,

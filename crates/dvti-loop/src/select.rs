@@ -14,7 +14,7 @@ use crate::report::{
     Round, SeatStiffness, WorstSeat,
 };
 use crate::residual::Residuals;
-use crate::scoring::{criteria, cross_validate, evaluate_candidate, Scored};
+use crate::scoring::{criteria, cross_validate, evaluate_candidate, RoundCx, Scored};
 use crate::structure::{test_structure, StructureParams, StructureReport};
 use dvti_fem::benkelman::DeflectionData;
 use dvti_fem::calibrate::least_squares::{calibrate_least_squares, LeastSquaresParams};
@@ -206,18 +206,17 @@ pub fn run_loop(
         let mut rows = Vec::new();
         let mut best: Option<(usize, Scored, Vec<usize>)> = None;
         for cand in candidates {
-            let (row, scored) = evaluate_candidate(
-                cand,
-                &current,
-                (cur_bic, cur_aic),
-                &mut ev,
-                &prep,
+            let rx = RoundCx {
+                current: &current,
+                criteria: (cur_bic, cur_aic),
+                prep: &prep,
                 ln_bounds,
-                (&settings, &cv_settings),
-                (&folds, k_folds),
+                settings: &settings,
+                cv_settings: &cv_settings,
+                folds: (&folds, k_folds),
                 params,
-                &mut stats,
-            )?;
+            };
+            let (row, scored) = evaluate_candidate(cand, &rx, &mut ev, &mut stats)?;
             if let Some((s, loc)) = scored {
                 if row.meets_margin && best.as_ref().is_none_or(|b| s.cv_ms < b.1.cv_ms) {
                     best = Some((rows.len(), s, loc));

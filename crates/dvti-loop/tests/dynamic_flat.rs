@@ -10,7 +10,7 @@
 //! Truth and fitting model share the physics but not the integration: the truth integrates
 //! with RK4 at 10 substeps per sample, the fitting model with 3.
 
-use dvti_loop::dynamic_loop::{run_dynamic_loop, DynamicParams};
+use dvti_loop::dynamic_loop::{run_dynamic_loop, run_dynamic_loop_on, BaseModel, DynamicParams};
 use dvti_loop::effects::dynamic::{
     DynamicSetup, WheelFlat, WheelLoadModel, WheelLoadSeries,
 };
@@ -256,4 +256,26 @@ fn no_flat_adds_nothing() {
         .tests
         .iter()
         .any(|t| t.name == "wheel_revolution" && t.structured));
+}
+
+/// A base prediction given by the caller (the scenario's base co-simulation) replaces the
+/// loop's own base run: the same report, no base run and one model run fewer; a given
+/// prediction of the wrong length is refused.
+#[test]
+fn a_given_base_prediction_is_not_simulated_again() {
+    let m = measured(0.4e-3, 9);
+    let model = HertzWheel::new(3);
+    let library = dvti_loop::Candidate::dynamic_library();
+    let params = DynamicParams::default();
+    let (own, own_stats) = run_dynamic_loop(&m, &model, &setup(), &library, &params).unwrap();
+    assert_eq!(own_stats.base_runs, 1);
+    let base = model.wheel_load(&vec![0.0; m.values.len()], m.sample_rate).unwrap();
+    let given = BaseModel::with_prediction(&model, &base);
+    let (r, stats) = run_dynamic_loop_on(&m, given, &setup(), &library, &params).unwrap();
+    assert_eq!(r, own);
+    assert_eq!(stats.base_runs, 0);
+    assert_eq!(stats.model_runs + 1, own_stats.model_runs);
+    let short = BaseModel::with_prediction(&model, &base[1..]);
+    let e = run_dynamic_loop_on(&m, short, &setup(), &library, &params).unwrap_err();
+    assert!(e.to_string().contains("the given base prediction"), "{e}");
 }

@@ -52,9 +52,10 @@ fn loop_on_the_real_files() {
             println!("  round {}: structured by {flagged:?}", round.round);
             for row in &round.rows {
                 println!(
-                    "    {:24} {:?} {} {}",
+                    "    {:24} {:?} rms {} {} {}",
                     row.candidate,
                     row.status,
+                    row.rms.map_or("-".into(), |v| format!("{:.4} mm", v * 1e3)),
                     row.parameters
                         .iter()
                         .map(|p| format!(

@@ -21,13 +21,17 @@ use crate::benkelman::DeflectionData;
 use crate::error::{FemError, FemResult};
 use serde::Serialize;
 
+/// mm² per m²: the residuals of the cost are in mm (well-scaled normal equations).
+pub const MM2_PER_M2: f64 = 1e6;
+
 /// Parameters of the least-squares calibrator.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LeastSquaresParams {
     /// Iteration limit (accepted + rejected trial steps).
     pub max_iterations: usize,
-    /// Tikhonov weight α (mm²) on (ln k_{j+1} − ln k_j)² between neighbouring parameters
-    /// (boundary blocks count as the end seats' neighbours); 0 = off.
+    /// Tikhonov weight α (m², SI like every other parameter) on (ln k_{j+1} − ln k_j)²
+    /// between neighbouring parameters (boundary blocks count as the end seats'
+    /// neighbours); 0 = off. The cost is kept in mm² inside: α·1e6 there.
     pub regularization: f64,
     /// Lower bound of the calibrated-layer stiffness (N/m).
     pub lower_bound: f64,
@@ -51,7 +55,7 @@ impl Default for LeastSquaresParams {
             max_iterations: 100,
             // Light smoothing: +1 % RMS on the real files, but it pins the alternating
             // null-space mode where only every other seat is measured (section 4 inside).
-            regularization: 1e-3,
+            regularization: 1e-9,
             // 1 kN/mm … 20 000 kN/mm: far outside any real ballast (30–300 kN/mm).
             lower_bound: 1e6,
             upper_bound: 2e10,
@@ -246,7 +250,7 @@ pub fn calibrate_least_squares_observed(
         }
     }
     let half_width = params.jacobian_reach + model.max_gap();
-    let alpha = params.regularization;
+    let alpha = params.regularization * MM2_PER_M2;
 
     let problem = Problem {
         par,

@@ -195,7 +195,6 @@ impl<'a> DynamicCx<'a> {
 
     /// The model's wheel load for the wheel excitation `x` (cached by its bits).
     pub fn predict(&mut self, x: &[f64]) -> LoopResult<Vec<f64>> {
-        let n = self.measured.values.len();
         let key: Vec<u64> = x.iter().map(|v| v.to_bits()).collect();
         if let Some(y) = self.cache.get(&key) {
             self.reused += 1;
@@ -206,21 +205,37 @@ impl<'a> DynamicCx<'a> {
             self.base_runs += 1;
         }
         let y = self.model.wheel_load(x, self.measured.sample_rate)?;
+        self.check(&y, "")?;
+        if (self.cache.len() + 1) * y.len() <= MAX_CACHED_SAMPLES {
+            self.cache.insert(key, y.clone());
+        }
+        Ok(y)
+    }
+
+    /// Records a prediction the caller has already computed for the excitation `x` (the
+    /// base run), so that the model is not run for it; checked like a model run.
+    pub fn seed(&mut self, x: &[f64], y: &[f64]) -> LoopResult<()> {
+        self.check(y, "the given base prediction: ")?;
+        let key: Vec<u64> = x.iter().map(|v| v.to_bits()).collect();
+        self.cache.insert(key, y.to_vec());
+        Ok(())
+    }
+
+    /// A prediction has one finite value per measured sample (`what` prefixes the message).
+    fn check(&self, y: &[f64], what: &str) -> LoopResult<()> {
+        let n = self.measured.values.len();
         if y.len() != n {
             return Err(LoopError::WheelLoadModel(format!(
-                "returned {} samples for {n}",
+                "{what}returned {} samples for {n}",
                 y.len()
             )));
         }
         if let Some(i) = y.iter().position(|v| !v.is_finite()) {
             return Err(LoopError::WheelLoadModel(format!(
-                "sample {i} of the prediction is not finite"
+                "{what}sample {i} of the prediction is not finite"
             )));
         }
-        if (self.cache.len() + 1) * n <= MAX_CACHED_SAMPLES {
-            self.cache.insert(key, y.clone());
-        }
-        Ok(y)
+        Ok(())
     }
 }
 
