@@ -17,9 +17,7 @@ use dvti::report::{render, write_bundle, Bundle, Manifest, Section, Table};
 use dvti::syntax::Span;
 use dvti_fem::benkelman::{DeflectionData, DeflectionPoint};
 use dvti_loop::dynamic_loop::{run_dynamic_loop, DynamicParams};
-use dvti_loop::effects::dynamic::{
-    DynamicSetup, WheelFlat, WheelLoadModel, WheelLoadSeries,
-};
+use dvti_loop::effects::dynamic::{DynamicSetup, WheelFlat, WheelLoadModel, WheelLoadSeries};
 use dvti_loop::report::RowStatus;
 use dvti_loop::select::{run_loop, LoopParams, LoopSetup};
 use dvti_loop::{Candidate, LoopResult};

@@ -14,11 +14,11 @@ mod cosim_fixture;
 #[path = "../../dvti-dyn/tests/common/mod.rs"]
 mod loco;
 
-use dvti_loop::effects::{registry, Candidate, SettingValue};
 use cosim_fixture::{ballasted_modal_track, n_samples, run_params, DIST, FS, NOISE, SPEED, WHEEL};
 use dvti_dyn::{simulate, CosimParams, ModesParams, RailInput, TrackModel, WheelExcitation};
 use dvti_loop::dynamic_loop::{run_dynamic_loop, DynamicParams};
 use dvti_loop::effects::dynamic::WheelLoadSeries;
+use dvti_loop::effects::{registry, Candidate, SettingValue};
 use dvti_loop::CosimWheelLoad;
 use loco::{locomotive_bobo, LocoInterpretation, WHEEL_RADIUS};
 use rand::{RngExt, SeedableRng};

@@ -7,11 +7,11 @@
 //! three voided sleepers, 0.004 mm noise, rounding to 0.01 mm, lines of 9 values.
 
 use dvti_fem::benkelman::{DeflectionData, DeflectionPoint};
+use dvti_fem::seat_fem::StaticModel;
 use dvti_fem::Rail;
 use dvti_loop::effects::Candidate;
 use dvti_loop::evaluate::Evaluator;
 use dvti_loop::measured::{NoiseModel, Prepared};
-use dvti_fem::seat_fem::StaticModel;
 use dvti_loop::select::{run_loop, LoopParams, LoopSetup};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;

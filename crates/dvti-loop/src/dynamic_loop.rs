@@ -178,10 +178,7 @@ pub fn run_dynamic_loop_on(
     }
     let n = measured.values.len();
     let fs = measured.sample_rate;
-    let harmonics = effects
-        .iter()
-        .find_map(|(_, e)| e.harmonics())
-        .unwrap_or(8);
+    let harmonics = effects.iter().find_map(|(_, e)| e.harmonics()).unwrap_or(8);
     // The base prediction, once: every later zero excitation is answered from the cache.
     let mut cx = DynamicCx::new(base.model, measured, setup, params);
     if let Some(known) = base.prediction {

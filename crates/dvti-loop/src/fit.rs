@@ -7,12 +7,12 @@
 //! the free parameters) for the information criteria, and Jacobian-based standard errors
 //! σ̂·√diag((N + αR)⁻¹) with σ̂² = RSS/(n − p_eff).
 
-use dvti_fem::linalg::{cholesky, cholesky_solve};
 use crate::error::{check_positive, param, LoopError, LoopResult};
 use crate::evaluate::{Evaluation, Evaluator};
-use dvti_fem::seat_fem::StaticModel;
 use crate::params::{FemParam, ParamSpec};
 use dvti_fem::calibrate::least_squares::MM2_PER_M2;
+use dvti_fem::linalg::{cholesky, cholesky_solve};
+use dvti_fem::seat_fem::StaticModel;
 use serde::{Deserialize, Serialize};
 
 /// Settings of one fit.
@@ -189,28 +189,9 @@ pub fn fit(
     let prep = evaluator.prepared();
     let n_pts = prep.points.len();
     let measured: Vec<f64> = prep.measured();
-    let mask: Vec<bool> = match train {
-        Some(t) if t.len() == n_pts => t.to_vec(),
-        Some(t) => {
-            return Err(param(
-                "train",
-                format!("{} flags for {n_pts} points", t.len()),
-            ))
-        }
-        None => vec![true; n_pts],
-    };
+    let mask = training_mask(n_pts, train)?;
     let n_fitted = mask.iter().filter(|m| **m).count();
-    if n_fitted == 0 {
-        return Err(LoopError::Data("no points to fit".into()));
-    }
-    for s in specs {
-        if !(s.lower.is_finite() && s.upper.is_finite() && s.lower <= s.upper) {
-            return Err(param(
-                "bounds",
-                format!("{:?}: [{}, {}]", s.kind, s.lower, s.upper),
-            ));
-        }
-    }
+    check_specs(specs)?;
     let kinds: Vec<FemParam> = specs.iter().map(|s| s.kind).collect();
     let chain: Vec<usize> = (0..specs.len())
         .filter(|&q| specs[q].kind.is_stiffness())
@@ -223,20 +204,7 @@ pub fn fit(
         .collect();
     let np = specs.len();
     let mut model = start.clone();
-    let mut p: Vec<f64> = specs
-        .iter()
-        .map(|s| {
-            let v = s.kind.get(&model);
-            if v.is_finite() {
-                v.clamp(s.lower, s.upper)
-            } else {
-                s.lower
-            }
-        })
-        .collect();
-    for (s, &v) in specs.iter().zip(&p) {
-        s.kind.set(&mut model, v);
-    }
+    let mut p = start_values(specs, &mut model);
     let (mut newton, mut factorizations) = (0usize, 0usize);
     let reg = Regularization {
         chain: &chain,
@@ -267,14 +235,7 @@ pub fn fit(
     let (mut converged, mut reason) = (false, String::new());
     while iterations + rejected < settings.max_iterations {
         let (normal, grad) = normal_equations(&current.eval, &measured, &mask, &p, &reg);
-        let active: Vec<bool> = (0..np)
-            .map(|q| {
-                let s = &specs[q];
-                (p[q] <= s.lower + 1e-12 && grad[q] > 0.0)
-                    || (p[q] >= s.upper - 1e-12 && grad[q] < 0.0)
-                    || s.lower == s.upper
-            })
-            .collect();
+        let active = active_set(specs, &p, &grad);
         let gnorm = (0..np)
             .filter(|&q| !active[q])
             .map(|q| grad[q].abs())
@@ -294,11 +255,7 @@ pub fn fit(
             .collect();
         // Decrease the quadratic model predicts for the (projected) step: when even that is
         // below the tolerance, the optimum is reached to the requested accuracy.
-        let d: Vec<f64> = (0..np).map(|q| trial[q] - p[q]).collect();
-        let nd: f64 = (0..np)
-            .map(|a| d[a] * (0..np).map(|b| normal[a * np + b] * d[b]).sum::<f64>())
-            .sum();
-        let predicted = -(0..np).map(|q| grad[q] * d[q]).sum::<f64>() - 0.5 * nd;
+        let predicted = predicted_decrease(&normal, &grad, &p, &trial);
         // Only trusted while the step is close to Gauss–Newton's (small damping).
         if lambda < 1e-2 && predicted >= 0.0 && predicted < settings.cost_tolerance * current.cost {
             converged = true;
@@ -362,10 +319,128 @@ pub fn fit(
             settings.max_iterations
         );
     }
-    // Statistics at the accepted point.
-    let (data_normal, data_grad) = data_normal_equations(&current.eval, &measured, &mask);
+    let progress = Progress {
+        iterations,
+        rejected,
+        converged,
+        reason,
+        newton,
+        factorizations,
+    };
+    let data = FitData {
+        measured: &measured,
+        mask: &mask,
+        reg: &reg,
+        n_fitted,
+    };
+    Ok(outcome(current, model, p, specs, &data, progress))
+}
+
+/// The bounds active at p: at a bound with the gradient pushing outward (or fixed).
+fn active_set(specs: &[ParamSpec], p: &[f64], grad: &[f64]) -> Vec<bool> {
+    (0..specs.len())
+        .map(|q| {
+            let s = &specs[q];
+            (p[q] <= s.lower + 1e-12 && grad[q] > 0.0)
+                || (p[q] >= s.upper - 1e-12 && grad[q] < 0.0)
+                || s.lower == s.upper
+        })
+        .collect()
+}
+
+/// Decrease of the quadratic model −gᵀd − ½·dᵀNd for the step d = trial − p.
+fn predicted_decrease(normal: &[f64], grad: &[f64], p: &[f64], trial: &[f64]) -> f64 {
+    let np = p.len();
+    let d: Vec<f64> = (0..np).map(|q| trial[q] - p[q]).collect();
+    let nd: f64 = (0..np)
+        .map(|a| d[a] * (0..np).map(|b| normal[a * np + b] * d[b]).sum::<f64>())
+        .sum();
+    -(0..np).map(|q| grad[q] * d[q]).sum::<f64>() - 0.5 * nd
+}
+
+/// The points a fit uses: `train` (checked against the number of points) or all.
+fn training_mask(n_pts: usize, train: Option<&[bool]>) -> LoopResult<Vec<bool>> {
+    let mask = match train {
+        Some(t) if t.len() == n_pts => t.to_vec(),
+        Some(t) => {
+            return Err(param(
+                "train",
+                format!("{} flags for {n_pts} points", t.len()),
+            ))
+        }
+        None => vec![true; n_pts],
+    };
+    if !mask.iter().any(|m| *m) {
+        return Err(LoopError::Data("no points to fit".into()));
+    }
+    Ok(mask)
+}
+
+/// Every parameter's bounds are finite and ordered.
+fn check_specs(specs: &[ParamSpec]) -> LoopResult<()> {
+    for s in specs {
+        if !(s.lower.is_finite() && s.upper.is_finite() && s.lower <= s.upper) {
+            return Err(param(
+                "bounds",
+                format!("{:?}: [{}, {}]", s.kind, s.lower, s.upper),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The start's parameter values clamped into their bounds (a value the model does not
+/// define starts at its lower bound), written back into `model`.
+fn start_values(specs: &[ParamSpec], model: &mut StaticModel) -> Vec<f64> {
+    let p: Vec<f64> = specs
+        .iter()
+        .map(|s| {
+            let v = s.kind.get(model);
+            if v.is_finite() {
+                v.clamp(s.lower, s.upper)
+            } else {
+                s.lower
+            }
+        })
+        .collect();
+    for (s, &v) in specs.iter().zip(&p) {
+        s.kind.set(model, v);
+    }
+    p
+}
+
+/// How the iteration went.
+struct Progress {
+    iterations: usize,
+    rejected: usize,
+    converged: bool,
+    reason: String,
+    newton: usize,
+    factorizations: usize,
+}
+
+/// What the fit is fitted to and penalised by.
+struct FitData<'a> {
+    measured: &'a [f64],
+    mask: &'a [bool],
+    reg: &'a Regularization<'a>,
+    n_fitted: usize,
+}
+
+/// The outcome with its statistics at the accepted point: active bounds, effective
+/// parameter count, standard errors and the information factor.
+fn outcome(
+    current: State,
+    model: StaticModel,
+    p: Vec<f64>,
+    specs: &[ParamSpec],
+    data: &FitData<'_>,
+    progress: Progress,
+) -> FitOutcome {
+    let np = specs.len();
+    let (data_normal, data_grad) = data_normal_equations(&current.eval, data.measured, data.mask);
     let (mut normal, mut grad) = (data_normal.clone(), data_grad);
-    reg.add(&mut normal, &mut grad, &p, np);
+    data.reg.add(&mut normal, &mut grad, &p, np);
     let at_bound: Vec<bool> = (0..np)
         .map(|q| {
             let s = &specs[q];
@@ -373,31 +448,30 @@ pub fn fit(
             (p[q] <= s.lower + tol && grad[q] >= 0.0) || (p[q] >= s.upper - tol && grad[q] <= 0.0)
         })
         .collect();
-    let (effective_params, inv_diag, factor) =
-        information(&data_normal, &reg, &at_bound, np);
-    let dof = (n_fitted as f64 - effective_params).max(1.0);
+    let (effective_params, inv_diag, factor) = information(&data_normal, data.reg, &at_bound, np);
+    let dof = (data.n_fitted as f64 - effective_params).max(1.0);
     let sigma2 = current.rss / dof;
     let std_errors = inv_diag
         .iter()
         .map(|d| d.map_or(f64::NAN, |v| (sigma2 * v).sqrt()))
         .collect();
-    Ok(FitOutcome {
+    FitOutcome {
         model,
         values: p,
         specs: specs.to_vec(),
         predicted: current.eval.predicted,
         rss: current.rss,
-        n_fitted,
+        n_fitted: data.n_fitted,
         cost: current.cost,
-        iterations,
-        rejected,
-        converged,
-        reason,
+        iterations: progress.iterations,
+        rejected: progress.rejected,
+        converged: progress.converged,
+        reason: progress.reason,
         effective_params,
         std_errors,
         at_bound,
-        newton_iterations: newton,
-        factorizations,
+        newton_iterations: progress.newton,
+        factorizations: progress.factorizations,
         jacobian: current.eval.jacobian,
         data_information: match &factor {
             Some((free, _)) => free
@@ -408,7 +482,7 @@ pub fn fit(
             None => Vec::new(),
         },
         information: factor,
-    })
+    }
 }
 
 /// Normal matrix JᵀJ + α·DᵀD (+ ridges; dense, row-major) and gradient Jᵀr + α·DᵀD·p

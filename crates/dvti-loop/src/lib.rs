@@ -41,7 +41,9 @@ pub mod stats;
 pub mod structure;
 
 pub use cosim_model::CosimWheelLoad;
-pub use dynamic_loop::{run_dynamic_loop, run_dynamic_loop_on, BaseModel, DynamicParams, DynamicReport};
+pub use dynamic_loop::{
+    run_dynamic_loop, run_dynamic_loop_on, BaseModel, DynamicParams, DynamicReport,
+};
 pub use effects::Candidate;
 pub use error::{LoopError, LoopResult};
 pub use measured::NoiseModel;

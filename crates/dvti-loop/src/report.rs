@@ -5,9 +5,9 @@
 
 use crate::fit::FitOutcome;
 use crate::measured::Prepared;
-use dvti_fem::seat_fem::StaticModel;
 use crate::residual::{Line, ResidualMap, SeatError};
 use crate::structure::StructureReport;
+use dvti_fem::seat_fem::StaticModel;
 use serde::Serialize;
 
 /// z of a two-sided 95 % interval.

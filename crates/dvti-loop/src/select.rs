@@ -8,7 +8,6 @@ use crate::error::{param, LoopError, LoopResult};
 use crate::evaluate::Evaluator;
 use crate::fit::{fit, FitOutcome, FitSettings};
 use crate::measured::{NoiseModel, Prepared};
-use dvti_fem::seat_fem::StaticModel;
 use crate::report::{
     effect_parameters, BaseCalibration, ChosenEffect, ErrorSummary, LoopReport, LoopStats, Margin,
     Round, SeatStiffness, WorstSeat,
@@ -18,6 +17,7 @@ use crate::scoring::{criteria, cross_validate, evaluate_candidate, RoundCx, Scor
 use crate::structure::{test_structure, StructureParams, StructureReport};
 use dvti_fem::benkelman::DeflectionData;
 use dvti_fem::calibrate::least_squares::{calibrate_least_squares, LeastSquaresParams};
+use dvti_fem::seat_fem::StaticModel;
 use dvti_fem::CalibrationSetup;
 use serde::{Deserialize, Serialize};
 
@@ -259,10 +259,15 @@ pub fn run_loop(
                 if !zero.is_empty() {
                     let mut applied = current.applied.clone();
                     for e in &mut applied.effects {
-                        let gone: Vec<usize> =
-                            e.located.iter().copied().filter(|j| zero.contains(j)).collect();
+                        let gone: Vec<usize> = e
+                            .located
+                            .iter()
+                            .copied()
+                            .filter(|j| zero.contains(j))
+                            .collect();
                         e.located.retain(|j| !gone.contains(j));
-                        e.params.retain(|p| p.seat.is_none_or(|j| !gone.contains(&j)));
+                        e.params
+                            .retain(|p| p.seat.is_none_or(|j| !gone.contains(&j)));
                     }
                     applied.effects.retain(|e| !e.params.is_empty());
                     let specs = applied.specs(&prep, ln_bounds);

@@ -20,13 +20,11 @@ mod cosim_fixture;
 #[path = "../../dvti-dyn/tests/common/mod.rs"]
 mod loco;
 
-use dvti_loop::effects::{registry, Candidate, SettingValue};
 use cosim_fixture::{n_samples, rails_with, run_params, DIST, FS, NOISE, SPEED, WHEEL};
 use dvti_dyn::{simulate, CosimParams, ModesParams, WheelExcitation};
 use dvti_loop::dynamic_loop::{run_dynamic_loop, DynamicParams, DynamicReport, DynamicStats};
-use dvti_loop::effects::dynamic::{
-    DynamicSetup, WheelLoadSeries,
-};
+use dvti_loop::effects::dynamic::{DynamicSetup, WheelLoadSeries};
+use dvti_loop::effects::{registry, Candidate, SettingValue};
 use dvti_loop::CosimWheelLoad;
 use loco::{locomotive_bobo, LocoInterpretation, WHEEL_RADIUS};
 use rand::{RngExt, SeedableRng};

@@ -11,9 +11,7 @@
 //! with RK4 at 10 substeps per sample, the fitting model with 3.
 
 use dvti_loop::dynamic_loop::{run_dynamic_loop, run_dynamic_loop_on, BaseModel, DynamicParams};
-use dvti_loop::effects::dynamic::{
-    DynamicSetup, WheelFlat, WheelLoadModel, WheelLoadSeries,
-};
+use dvti_loop::effects::dynamic::{DynamicSetup, WheelFlat, WheelLoadModel, WheelLoadSeries};
 use dvti_loop::LoopResult;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -269,7 +267,9 @@ fn a_given_base_prediction_is_not_simulated_again() {
     let params = DynamicParams::default();
     let (own, own_stats) = run_dynamic_loop(&m, &model, &setup(), &library, &params).unwrap();
     assert_eq!(own_stats.base_runs, 1);
-    let base = model.wheel_load(&vec![0.0; m.values.len()], m.sample_rate).unwrap();
+    let base = model
+        .wheel_load(&vec![0.0; m.values.len()], m.sample_rate)
+        .unwrap();
     let given = BaseModel::with_prediction(&model, &base);
     let (r, stats) = run_dynamic_loop_on(&m, given, &setup(), &library, &params).unwrap();
     assert_eq!(r, own);

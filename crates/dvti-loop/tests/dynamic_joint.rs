@@ -15,13 +15,11 @@ mod cosim_fixture;
 #[path = "../../dvti-dyn/tests/common/mod.rs"]
 mod loco;
 
-use dvti_loop::effects::{registry, Candidate, SettingValue};
 use cosim_fixture::{n_samples, rails_with, run_params, DIST, FS, LEAD, NOISE, SPEED, WHEEL};
 use dvti_dyn::{simulate, CosimParams, ModesParams, Profile, WheelExcitation};
 use dvti_loop::dynamic_loop::{run_dynamic_loop, DynamicParams, DynamicReport};
-use dvti_loop::effects::dynamic::{
-    DynamicSetup, RailDip, WheelLoadModel, WheelLoadSeries,
-};
+use dvti_loop::effects::dynamic::{DynamicSetup, RailDip, WheelLoadModel, WheelLoadSeries};
+use dvti_loop::effects::{registry, Candidate, SettingValue};
 use dvti_loop::report::RowStatus;
 use dvti_loop::CosimWheelLoad;
 use loco::{locomotive_bobo, LocoInterpretation, WHEEL_RADIUS};

@@ -310,9 +310,16 @@ fn station_zero_offsets() {
     let pairs = recovered(&r, &t, "measurement_offset", &truth, 1e-3);
     assert_eq!(pairs.len(), 75, "one offset per station");
     let (rms, max) = errors(&pairs);
-    println!("offsets: RMS error {:.4} mm, largest {:.4} mm", rms * 1e3, max * 1e3);
+    println!(
+        "offsets: RMS error {:.4} mm, largest {:.4} mm",
+        rms * 1e3,
+        max * 1e3
+    );
     assert!(rms <= 0.004e-3 && max <= 0.015e-3, "RMS {rms}, max {max}");
-    assert!(r.before.rms > 2.0 * r.noise_sd, "the case must need the effect");
+    assert!(
+        r.before.rms > 2.0 * r.noise_sd,
+        "the case must need the effect"
+    );
     assert_noise_level("station offsets", &r, before, after);
 }
 
@@ -330,7 +337,11 @@ fn load_shift_per_line() {
     let pairs = recovered(&r, &t, "load_position", &truth, 1.0);
     assert_eq!(pairs.len(), 75, "one shift per line");
     let (rms, max) = errors(&pairs);
-    println!("shifts: RMS error {:.1} mm, largest {:.1} mm", rms * 1e3, max * 1e3);
+    println!(
+        "shifts: RMS error {:.1} mm, largest {:.1} mm",
+        rms * 1e3,
+        max * 1e3
+    );
     assert!(rms <= 0.015, "RMS {rms} m");
     assert_noise_level("line shifts", &r, before, after);
 }
@@ -347,8 +358,7 @@ fn load_shift_common_to_the_section() {
             if c.name != "load_position" {
                 return c;
             }
-            registry::candidate("load_position", &[("common", SettingValue::Flag(true))])
-                .unwrap()
+            registry::candidate("load_position", &[("common", SettingValue::Flag(true))]).unwrap()
         })
         .collect();
     let (r, _) = run_loop(&d, &LoopSetup::default(), &library, &params()).unwrap();
@@ -370,7 +380,11 @@ fn offsets_and_shifts_are_not_proposed_without_them() {
     let r = run(&t);
     assert!(r.chosen.is_empty(), "chose {:?}", chosen_names(&r));
     for row in r.rounds.iter().flat_map(|x| &x.rows) {
-        assert!(!row.meets_margin, "noise: {} {}", row.candidate, row.verdict);
+        assert!(
+            !row.meets_margin,
+            "noise: {} {}",
+            row.candidate, row.verdict
+        );
     }
     let mut t = Truth::section(vec![100e3], TruthEffect::Shear(78e6), 22);
     t.first_seat = 2;
@@ -378,11 +392,18 @@ fn offsets_and_shifts_are_not_proposed_without_them() {
     let r = run(&t);
     assert_eq!(chosen_names(&r), vec!["sleeper_shear_coupling"]);
     let rows = &r.rounds[0].rows;
-    let cv = |n: &str| rows.iter().find(|x| x.candidate == n).and_then(|x| x.cv_rms);
+    let cv = |n: &str| {
+        rows.iter()
+            .find(|x| x.candidate == n)
+            .and_then(|x| x.cv_rms)
+    };
     let shear = cv("sleeper_shear_coupling").expect("shear fitted");
     for name in ours {
         let row = rows.iter().find(|x| x.candidate == name).unwrap();
         println!("shear data: {name}: {:?} {}", row.status, row.verdict);
-        assert!(row.cv_rms.is_none_or(|c| c > shear), "{name} beats the true effect");
+        assert!(
+            row.cv_rms.is_none_or(|c| c > shear),
+            "{name} beats the true effect"
+        );
     }
 }

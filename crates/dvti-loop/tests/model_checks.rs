@@ -2,11 +2,11 @@
 //! sensitivities against finite differences (every parameter kind, linear and nonlinear).
 
 use dvti_fem::benkelman::{DeflectionData, DeflectionPoint};
+use dvti_fem::seat_fem::FemParam;
+use dvti_fem::seat_fem::{Instrument, StaticModel};
 use dvti_fem::{Mesh, PointLoad, Rail, SeatSupport, StaticSolver, Track};
 use dvti_loop::evaluate::Evaluator;
 use dvti_loop::measured::Prepared;
-use dvti_fem::seat_fem::{Instrument, StaticModel};
-use dvti_fem::seat_fem::FemParam as FemParam;
 
 /// 20 seats (Z 1, 3, …), lines of 6 values toward higher seats, at 50 and 100 kN.
 fn data() -> DeflectionData {

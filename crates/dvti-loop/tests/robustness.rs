@@ -97,8 +97,7 @@ fn invalid_settings_are_named() {
     // Built unchecked as the language does, so that the loop's own validation is tested.
     let settings = dvti_loop::effects::Settings::defaults(dvti_loop::effects::void::SETTINGS)
         .with("max_gap", SettingValue::Number(-1.0));
-    let bad_cand =
-        [registry::build_unchecked("voided_sleeper", "support_gap", settings).unwrap()];
+    let bad_cand = [registry::build_unchecked("voided_sleeper", "support_gap", settings).unwrap()];
     let e = run_loop(&d, &LoopSetup::default(), &bad_cand, &LoopParams::default()).unwrap_err();
     assert!(e.to_string().contains("void.max_gap"), "{e}");
     // The checked constructor refuses it as well, naming the setting.

@@ -132,7 +132,6 @@ pub(crate) fn folds_warning(l: &ClosedLoop, seats: usize) -> Option<crate::diag:
     })
 }
 
-
 /// A loop error at the loop's declaration; FEM point errors go to the file row.
 fn loop_error(e: LoopError, l: &ClosedLoop, measured: &Measured) -> ExecError {
     match e {

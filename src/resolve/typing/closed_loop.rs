@@ -112,12 +112,7 @@ fn flag(cx: &mut Cx<'_>, v: &Value, key: &str) -> Option<bool> {
 }
 
 /// The candidate of one physics from its settings table (every field read, in table order).
-fn settings(
-    cx: &mut Cx<'_>,
-    f: &mut Fields<'_>,
-    name: &str,
-    physics: &str,
-) -> Option<Candidate> {
+fn settings(cx: &mut Cx<'_>, f: &mut Fields<'_>, name: &str, physics: &str) -> Option<Candidate> {
     let (_, entry) = registry::entry_of(physics)?;
     let mut values = Settings::default();
     let mut ok = true;

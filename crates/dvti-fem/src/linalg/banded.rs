@@ -107,11 +107,7 @@ impl Banded {
                 self.a[j * w + i - j] = s / d;
             }
         }
-        Ok(BandedFactor {
-            n,
-            bw,
-            l: self.a,
-        })
+        Ok(BandedFactor { n, bw, l: self.a })
     }
 }
 

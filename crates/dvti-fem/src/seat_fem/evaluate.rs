@@ -11,7 +11,9 @@
 //! in the internal coordinates of [`FemParam`].
 
 use super::params::fill_row;
-use super::{dof_s, FemParam, Geometry, LawState, LoadTerms, Reading, StaticModel, OPEN_GAP_TANGENT};
+use super::{
+    dof_s, FemParam, Geometry, LawState, LoadTerms, Reading, StaticModel, OPEN_GAP_TANGENT,
+};
 use crate::error::{FemError, FemResult};
 use crate::linalg::{Banded, BandedFactor};
 
@@ -434,4 +436,3 @@ pub(super) fn columns(
         .map(|c| (0..n_dofs).map(|i| block[i * count + c]).collect())
         .collect()
 }
-

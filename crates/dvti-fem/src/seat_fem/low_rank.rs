@@ -80,10 +80,7 @@ impl Evaluator {
             (r, phi, norm)
         };
         for (ci, case) in self.cases.iter().enumerate() {
-            let u0: Vec<f64> = unit[load_col[ci]]
-                .iter()
-                .map(|x| x * case.force)
-                .collect();
+            let u0: Vec<f64> = unit[load_col[ci]].iter().map(|x| x * case.force).collect();
             let delta0: Vec<f64> = gaps.iter().map(|&j| u0[dof_s(j)]).collect();
             let mut delta: Vec<f64> = match &self.warm[ci] {
                 Some(w) if w.len() == n_dofs => gaps.iter().map(|&j| w[dof_s(j)]).collect(),
@@ -201,5 +198,4 @@ impl Evaluator {
         }
         Ok(())
     }
-
 }

@@ -28,7 +28,9 @@ mod params;
 pub mod reading;
 
 pub use evaluate::{Evaluation, Evaluator, LoadCase};
-pub use law::{below_pad_law, GapProgressive, LawState, SupportLaw, GAP_ROUNDING, OPEN_GAP_TANGENT};
+pub use law::{
+    below_pad_law, GapProgressive, LawState, SupportLaw, GAP_ROUNDING, OPEN_GAP_TANGENT,
+};
 pub use params::FemParam;
 pub use reading::{Instrument, Reading};
 
@@ -170,7 +172,9 @@ impl StaticModel {
 
     /// Checks sizes and values; errors name the seat.
     pub fn validate(&self) -> FemResult<()> {
-        self.rail.validate().map_err(|e| param("rail", e.to_string()))?;
+        self.rail
+            .validate()
+            .map_err(|e| param("rail", e.to_string()))?;
         let n = self.seat_x.len();
         if n < 2 {
             return Err(param("seat_x", format!("needs at least 2 seats, got {n}")));
@@ -211,7 +215,10 @@ impl StaticModel {
             }
         }
         if !(self.shear.is_finite() && self.shear >= 0.0) {
-            return Err(param("shear", format!("{} must be finite and >= 0", self.shear)));
+            return Err(param(
+                "shear",
+                format!("{} must be finite and >= 0", self.shear),
+            ));
         }
         if !self.progressive.is_finite() {
             return Err(param("progressive", "must be finite"));

@@ -143,7 +143,12 @@ fn instrument_starts(
         .collect();
     minima.sort_by(|a, b| a.2.total_cmp(&b.2).then(a.0.total_cmp(&b.0)));
     let params = vec![
-        ParamSpec::effect(cx.name, FemParam::InstrumentWeight, s.weight_bounds, ("weight", "1")),
+        ParamSpec::effect(
+            cx.name,
+            FemParam::InstrumentWeight,
+            s.weight_bounds,
+            ("weight", "1"),
+        ),
         ParamSpec::effect(
             cx.name,
             FemParam::InstrumentDistance,

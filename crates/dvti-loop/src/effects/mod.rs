@@ -179,7 +179,8 @@ pub(crate) fn needs_levels(prep: &Prepared, n: usize, what: &str) -> Option<Stri
 
 /// The identifiability rule "needs deflection lines with ≥ 3 offsets".
 pub(crate) fn needs_offsets(prep: &Prepared) -> Option<String> {
-    (prep.max_offset < 2).then(|| "not identifiable: needs deflection lines with >= 3 offsets".into())
+    (prep.max_offset < 2)
+        .then(|| "not identifiable: needs deflection lines with >= 3 offsets".into())
 }
 
 /// One effect in the model: its declared name, registry slot, locations and parameters.

@@ -74,7 +74,11 @@ impl ProgressiveSettings {
 impl StaticEffect for ProgressiveSettings {
     fn validate(&self) -> LoopResult<()> {
         check_positive("progressive.delta_ref", self.delta_ref)?;
-        check_bounds("progressive.beta_bounds", self.beta_bounds, self.initial_beta)
+        check_bounds(
+            "progressive.beta_bounds",
+            self.beta_bounds,
+            self.initial_beta,
+        )
     }
 
     fn not_identifiable(&self, prep: &Prepared) -> Option<String> {
@@ -89,7 +93,12 @@ impl StaticEffect for ProgressiveSettings {
         let mut model = cx.fit.model.clone();
         model.progressive = self.initial_beta;
         model.delta_ref = self.delta_ref;
-        let p = ParamSpec::effect(cx.name, FemParam::Progressive, self.beta_bounds, ("beta", "1"));
+        let p = ParamSpec::effect(
+            cx.name,
+            FemParam::Progressive,
+            self.beta_bounds,
+            ("beta", "1"),
+        );
         Ok(Ok(vec![EffectStart {
             model,
             located: Vec::new(),

@@ -61,48 +61,99 @@ const fn entry(
 /// The registry, in the order of `stdlib/effects.dvti` (static parameters are laid out in
 /// this order).
 pub const REGISTRY: &[Entry] = &[
-    entry(void::PHYSICS, "voided_sleeper", Kind::Static, void::SETTINGS, |s| {
-        fixed(void::VoidSettings::from_settings(s))
-    }),
-    entry(progressive::PHYSICS, "progressive_stiffness", Kind::Static, progressive::SETTINGS, |s| {
-        fixed(progressive::ProgressiveSettings::from_settings(s))
-    }),
-    entry(shear::PHYSICS, "sleeper_shear_coupling", Kind::Static, shear::SETTINGS, |s| {
-        fixed(shear::ShearSettings::from_settings(s))
-    }),
-    entry(bending::PHYSICS, "rail_bending_factor", Kind::Static, bending::SETTINGS, |s| {
-        fixed(bending::BendingSettings::from_settings(s))
-    }),
-    entry(instrument::PHYSICS, "instrument_reference", Kind::Static, instrument::SETTINGS, |s| {
-        fixed(instrument::InstrumentSettings::from_settings(s))
-    }),
-    entry(station_offset::PHYSICS, "measurement_offset", Kind::Static, station_offset::SETTINGS, |s| {
-        fixed(station_offset::StationOffsetSettings::from_settings(s))
-    }),
-    entry(load_position::PHYSICS, "load_position", Kind::Static, load_position::SETTINGS, |s| {
-        fixed(load_position::LoadPositionSettings::from_settings(s))
-    }),
-    entry(detected::DISCRETE_SUPPORT, "discrete_support", Kind::Dynamic, detected::SETTINGS, |_| {
-        dynamic(Ok(detected::Detected {
-            test: "sleeper_passing",
-        }))
-    }),
-    entry(wheel_flat::PHYSICS, "wheel_flat", Kind::Dynamic, wheel_flat::SETTINGS, |s| {
-        dynamic(wheel_flat::WheelFlatSettings::from_settings(s))
-    }),
-    entry(dipped_joint::PHYSICS, "dipped_joint", Kind::Dynamic, dipped_joint::SETTINGS, |s| {
-        dynamic(dipped_joint::DippedJointSettings::from_settings(s))
-    }),
-    entry(detected::STIFFNESS_STEP, "stiffness_transition", Kind::Dynamic, detected::SETTINGS, |_| {
-        dynamic(Ok(detected::Detected {
-            test: "level_change",
-        }))
-    }),
+    entry(
+        void::PHYSICS,
+        "voided_sleeper",
+        Kind::Static,
+        void::SETTINGS,
+        |s| fixed(void::VoidSettings::from_settings(s)),
+    ),
+    entry(
+        progressive::PHYSICS,
+        "progressive_stiffness",
+        Kind::Static,
+        progressive::SETTINGS,
+        |s| fixed(progressive::ProgressiveSettings::from_settings(s)),
+    ),
+    entry(
+        shear::PHYSICS,
+        "sleeper_shear_coupling",
+        Kind::Static,
+        shear::SETTINGS,
+        |s| fixed(shear::ShearSettings::from_settings(s)),
+    ),
+    entry(
+        bending::PHYSICS,
+        "rail_bending_factor",
+        Kind::Static,
+        bending::SETTINGS,
+        |s| fixed(bending::BendingSettings::from_settings(s)),
+    ),
+    entry(
+        instrument::PHYSICS,
+        "instrument_reference",
+        Kind::Static,
+        instrument::SETTINGS,
+        |s| fixed(instrument::InstrumentSettings::from_settings(s)),
+    ),
+    entry(
+        station_offset::PHYSICS,
+        "measurement_offset",
+        Kind::Static,
+        station_offset::SETTINGS,
+        |s| fixed(station_offset::StationOffsetSettings::from_settings(s)),
+    ),
+    entry(
+        load_position::PHYSICS,
+        "load_position",
+        Kind::Static,
+        load_position::SETTINGS,
+        |s| fixed(load_position::LoadPositionSettings::from_settings(s)),
+    ),
+    entry(
+        detected::DISCRETE_SUPPORT,
+        "discrete_support",
+        Kind::Dynamic,
+        detected::SETTINGS,
+        |_| {
+            dynamic(Ok(detected::Detected {
+                test: "sleeper_passing",
+            }))
+        },
+    ),
+    entry(
+        wheel_flat::PHYSICS,
+        "wheel_flat",
+        Kind::Dynamic,
+        wheel_flat::SETTINGS,
+        |s| dynamic(wheel_flat::WheelFlatSettings::from_settings(s)),
+    ),
+    entry(
+        dipped_joint::PHYSICS,
+        "dipped_joint",
+        Kind::Dynamic,
+        dipped_joint::SETTINGS,
+        |s| dynamic(dipped_joint::DippedJointSettings::from_settings(s)),
+    ),
+    entry(
+        detected::STIFFNESS_STEP,
+        "stiffness_transition",
+        Kind::Dynamic,
+        detected::SETTINGS,
+        |_| {
+            dynamic(Ok(detected::Detected {
+                test: "level_change",
+            }))
+        },
+    ),
 ];
 
 /// The entry of `physics`.
 pub fn entry_of(physics: &str) -> Option<(usize, &'static Entry)> {
-    REGISTRY.iter().enumerate().find(|(_, e)| e.physics == physics)
+    REGISTRY
+        .iter()
+        .enumerate()
+        .find(|(_, e)| e.physics == physics)
 }
 
 /// Every physics name, in registry order.
@@ -152,4 +203,52 @@ pub fn library(kind: Kind) -> Vec<Candidate> {
         .filter(|e| e.kind == kind)
         .filter_map(|e| candidate(e.library, &[]).ok())
         .collect()
+}
+
+/// The table of every effect for the language reference (docs/LANGUAGE.md; a test keeps
+/// the document equal to it): physics, stdlib block, settings with their dimension.
+pub fn markdown_table() -> String {
+    use super::settings::{Dimension, SettingKind};
+    let dim = |d: Dimension| match d {
+        Dimension::None => "",
+        Dimension::Length => "length",
+        Dimension::Stiffness => "N/m",
+        Dimension::Time => "time",
+    };
+    let mut out =
+        String::from("| physics | stdlib block | fitted on | settings |\n|---|---|---|---|\n");
+    for e in REGISTRY {
+        let settings: Vec<String> = e
+            .settings
+            .iter()
+            .map(|s| {
+                let what = match s.kind {
+                    SettingKind::Number(d, _) => dim(d).to_string(),
+                    SettingKind::Count { min } => format!("count ≥ {min}"),
+                    SettingKind::Bounds(d) => format!("{} range", dim(d)).trim().to_string(),
+                    SettingKind::List(d, _) => format!("{} list", dim(d)).trim().to_string(),
+                    SettingKind::Flag => "true/false".into(),
+                };
+                if what.is_empty() {
+                    format!("`{}`", s.name)
+                } else {
+                    format!("`{}` ({what})", s.name)
+                }
+            })
+            .collect();
+        let kind = match e.kind {
+            Kind::Static => "deflection lines",
+            Kind::Dynamic => "wheel load",
+        };
+        let settings = if settings.is_empty() {
+            "(detected, not fitted)".to_string()
+        } else {
+            settings.join(", ")
+        };
+        out.push_str(&format!(
+            "| `{}` | `{}` | {kind} | {settings} |\n",
+            e.physics, e.library
+        ));
+    }
+    out
 }

@@ -189,7 +189,10 @@ impl Settings {
     pub fn flag(&self, name: &'static str) -> LoopResult<bool> {
         match self.get(name)? {
             SettingValue::Flag(v) => Ok(*v),
-            other => Err(param(name, format!("expected true or false, found {other:?}"))),
+            other => Err(param(
+                name,
+                format!("expected true or false, found {other:?}"),
+            )),
         }
     }
 }

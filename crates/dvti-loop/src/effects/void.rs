@@ -175,8 +175,13 @@ fn seat_starts(s: &VoidSettings, cx: &ProposeCx<'_, '_>, j: usize, chi2: f64) ->
     let nb = prep.n_boundary;
     let lowest = prep.levels.first().copied().unwrap_or(0.0);
     let seat = prep.seat_number(j).unwrap_or(-1);
-    let param = ParamSpec::effect(cx.name, FemParam::GapMm(j), (0.0, s.max_gap * 1e3), ("gap", "mm"))
-        .at_seat(j);
+    let param = ParamSpec::effect(
+        cx.name,
+        FemParam::GapMm(j),
+        (0.0, s.max_gap * 1e3),
+        ("gap", "mm"),
+    )
+    .at_seat(j);
     // Deflection under the seat at the lowest load (measured, else the mean maximum).
     let max_at = |pred: &dyn Fn(&MappedPoint) -> bool| {
         let v: Vec<f64> = prep

@@ -5,7 +5,9 @@
 
 use super::{DynamicCx, DynamicEffect, DynamicState};
 use crate::dynamic_dip::{fit_dip, DipFitter, DipStop};
-use crate::effects::settings::{DefaultValue as D, Dimension, Range, SettingKind as K, SettingSpec};
+use crate::effects::settings::{
+    DefaultValue as D, Dimension, Range, SettingKind as K, SettingSpec,
+};
 use crate::effects::Settings;
 use crate::error::{check_positive, param, LoopResult};
 use crate::report::{EvidenceRow, RowStatus};
@@ -144,7 +146,6 @@ impl DippedJointSettings {
         Ok(())
     }
 }
-
 
 impl DynamicEffect for DippedJointSettings {
     fn validate(&self) -> LoopResult<()> {

@@ -84,7 +84,6 @@ impl RailDip {
     }
 }
 
-
 /// A dynamic effect (wheel-load time series).
 pub trait DynamicEffect: Debug + Send + Sync {
     /// Checks the settings.

@@ -6,7 +6,9 @@
 
 use super::{DynamicCx, DynamicEffect, DynamicState};
 use crate::dynamic_loop::FlatEstimate;
-use crate::effects::settings::{DefaultValue as D, Dimension, Range, SettingKind as K, SettingSpec};
+use crate::effects::settings::{
+    DefaultValue as D, Dimension, Range, SettingKind as K, SettingSpec,
+};
 use crate::effects::Settings;
 use crate::error::{check_positive, param, LoopResult};
 use crate::report::{EvidenceRow, ParamEstimate, RowStatus};
@@ -367,15 +369,22 @@ fn fit_flat(
         && reduction >= params.min_cv_reduction
         && dbic <= params.max_delta_bic
         && depth > 0.0;
-    row.verdict =
-        format!(
+    row.verdict = format!(
         "{}: depth {:.3} mm [{:.3}, {:.3}], held-out mean square {:+.1} %, ΔBIC {dbic:.1}{}",
-        if row.meets_margin { "beats the margin" } else { "not justified" },
+        if row.meets_margin {
+            "beats the margin"
+        } else {
+            "not justified"
+        },
         depth * 1e3,
         lower * 1e3,
         upper * 1e3,
         -100.0 * reduction,
-        if cx.flagged("wheel_revolution") { "" } else { " (no revolution peak flagged)" }
+        if cx.flagged("wheel_revolution") {
+            ""
+        } else {
+            " (no revolution peak flagged)"
+        }
     );
     if row.meets_margin {
         state.prediction = predict(cx, &flat)?;

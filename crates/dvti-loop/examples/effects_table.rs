@@ -1,0 +1,3 @@
+fn main() {
+    print!("{}", dvti_loop::effects::registry::markdown_table());
+}
