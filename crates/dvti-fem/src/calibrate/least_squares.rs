@@ -12,7 +12,7 @@
 //! the largest and dropped; the residual itself is exact. The normal matrix is banded (params
 //! ordered along the track) and is solved by a banded Cholesky, O(n·bw²).
 
-use super::banded::banded_cholesky_solve;
+use crate::linalg::Banded;
 use super::influence::SeatInfluence;
 use super::output::{rms_max, Bound, Calibration, CalibrationStats, IterationRecord, Method};
 use super::CalibrationProgress;
@@ -497,24 +497,34 @@ fn damped_step(
         .map(|r| r[0])
         .fold(0.0, f64::max)
         .max(f64::MIN_POSITIVE);
-    let mut a = vec![vec![0.0; bw + 1]; n];
+    let mut a = Banded::zeros(n, bw);
     let mut rhs = vec![0.0; n];
     for q in 0..n {
         if active[q] {
-            a[q][0] = 1.0;
+            a.set(q, 0, 1.0);
             continue;
         }
         // Marquardt scaling with a floor so parameters the data barely see stay put.
         let d = band[q][0].max(1e-9 * max_diag);
-        a[q][0] = band[q][0] + lambda * d + 1e-12 * max_diag;
+        a.set(q, 0, band[q][0] + lambda * d + 1e-12 * max_diag);
         for (off, &v) in band[q].iter().enumerate().skip(1) {
             if q + off < n && !active[q + off] {
-                a[q][off] = v;
+                a.set(q, off, v);
             }
         }
         rhs[q] = -grad[q];
     }
-    let step = banded_cholesky_solve(&a, &rhs)?;
+    // The one banded Cholesky of the crate; the error keeps the calibrator's wording.
+    let step = a
+        .factor("least-squares step")
+        .map_err(|e| match e {
+            FemError::NotPositiveDefinite { stage, row } => FemError::LinearAlgebra {
+                stage,
+                what: format!("normal matrix not positive definite at parameter {row}"),
+            },
+            other => other,
+        })?
+        .solve(&rhs);
     if step.iter().any(|v| !v.is_finite()) {
         return Err(FemError::NonFinite("least-squares step".into()));
     }

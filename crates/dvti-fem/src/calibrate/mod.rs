@@ -9,7 +9,6 @@
 //! (75 variable + 10 assumed seats per end). Each seat is static, so sleeper and ballast masses
 //! play no role: every seat is one spring, the pad in series with the layers below it.
 
-mod banded;
 pub mod dissertation;
 pub mod influence;
 pub mod least_squares;

@@ -130,8 +130,8 @@ impl BandedFactor {
         let (n, bw, w) = (self.n.min(b.len()), self.bw, self.bw + 1);
         for i in 0..n {
             let mut s = b[i];
-            for k in i.saturating_sub(bw)..i {
-                s -= self.l[k * w + i - k] * b[k];
+            for (k, bk) in b.iter().enumerate().take(i).skip(i.saturating_sub(bw)) {
+                s -= self.l[k * w + i - k] * bk;
             }
             b[i] = s / self.l[i * w];
         }
