@@ -9,7 +9,10 @@
 // Numerical kernels loop over several parallel arrays by index; iterator chains would hide
 // the formulas.
 #![allow(clippy::needless_range_loop)]
-#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used, clippy::panic))]
+#![cfg_attr(
+    not(test),
+    deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
+)]
 
 pub mod contact;
 pub mod cosim;

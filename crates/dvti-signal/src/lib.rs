@@ -9,7 +9,10 @@
 //! `u64` seed (ChaCha8), so outputs are bit-identical for identical inputs.
 
 #![deny(missing_docs)]
-#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used, clippy::panic))]
+#![cfg_attr(
+    not(test),
+    deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
+)]
 
 pub mod butterworth;
 pub mod chord;

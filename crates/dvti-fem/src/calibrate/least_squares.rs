@@ -12,13 +12,13 @@
 //! the largest and dropped; the residual itself is exact. The normal matrix is banded (params
 //! ordered along the track) and is solved by a banded Cholesky, O(n·bw²).
 
-use crate::linalg::Banded;
 use super::influence::SeatInfluence;
 use super::output::{rms_max, Bound, Calibration, CalibrationStats, IterationRecord, Method};
 use super::CalibrationProgress;
 use super::{end_means, interpolated_compliance, zimmermann_support, CalibrationSetup, SeatModel};
 use crate::benkelman::DeflectionData;
 use crate::error::{FemError, FemResult};
+use crate::linalg::Banded;
 use serde::Serialize;
 
 /// mm² per m²: the residuals of the cost are in mm (well-scaled normal equations).
