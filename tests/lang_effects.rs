@@ -100,3 +100,16 @@ fn the_real_data_loops_resolve() {
         assert!(track.stiffness.is_some(), "{}", l.name);
     }
 }
+
+/// The effect table of docs/LANGUAGE.md is generated from dvti-loop's registry (physics,
+/// stdlib block, what it is fitted on, every setting with its dimension); a new or changed
+/// effect fails here until the document says the same.
+#[test]
+fn the_language_reference_lists_the_registry() {
+    let doc = std::fs::read_to_string("docs/LANGUAGE.md").unwrap();
+    let table = dvti_loop::effects::registry::markdown_table();
+    assert!(
+        doc.contains(&table),
+        "docs/LANGUAGE.md's effect table differs from the registry; it must read:\n{table}"
+    );
+}
