@@ -412,8 +412,7 @@ fn calibrate(
                 ..
             }) = other
             {
-                // The IR weighs in m², the FEM crate in mm².
-                params.regularization = regularisation * 1e6;
+                params.regularization = *regularisation;
                 params.max_iterations = *max_iterations;
             } else {
                 note = Some(
@@ -480,8 +479,7 @@ pub fn loop_base(track: &ir::Track, ctx: &mut StageCtx) -> (LeastSquaresParams, 
             max_iterations,
             ..
         }) => {
-            // The IR weighs in m², the FEM crate in mm².
-            params.regularization = regularisation * 1e6;
+            params.regularization = *regularisation;
             params.max_iterations = *max_iterations;
             format!(
                 "Base model: least squares as declared for track `{}`.",

@@ -194,19 +194,6 @@ pub(crate) fn prelude(name: &str) -> Option<Quantity> {
 /// Names of the prelude constants.
 pub(crate) const PRELUDE: &[&str] = &["g", "pi"];
 
-/// Physics of `effect` blocks (dvti-loop's candidate kinds).
-pub(crate) const PHYSICS: &[&str] = &[
-    "support_gap",
-    "progressive_layer",
-    "pasternak_shear",
-    "bending_factor",
-    "reference_foot",
-    "sleeper_passing",
-    "periodic_flat",
-    "local_transient",
-    "stiffness_step",
-];
-
 /// Every fixed name some field accepts.
 pub(crate) fn enumerants() -> Vec<&'static str> {
     let mut v: Vec<&'static str> = Vec::new();
@@ -215,7 +202,8 @@ pub(crate) fn enumerants() -> Vec<&'static str> {
     v.extend_from_slice(CalibratedParameter::NAMES);
     v.extend_from_slice(TrainKind::NAMES);
     v.extend_from_slice(TrackQuality::NAMES);
-    v.extend_from_slice(PHYSICS);
+    // Physics of `effect` blocks: dvti-loop's registry.
+    v.extend(dvti_loop::effects::registry::physics_names());
     v.extend_from_slice(Report::NAMES);
     v
 }

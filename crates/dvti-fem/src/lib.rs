@@ -5,6 +5,10 @@
 //!
 //! No I/O: readers and report writers live in the root crate. SI units inside.
 
+#![cfg_attr(
+    not(test),
+    deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
+)]
 #![warn(missing_docs)]
 
 pub mod assemble;
@@ -12,7 +16,9 @@ pub mod benkelman;
 pub mod calibrate;
 pub mod element;
 pub mod error;
+pub mod linalg;
 pub mod model;
+pub mod seat_fem;
 pub mod static_solve;
 pub mod zimmermann;
 

@@ -2,7 +2,7 @@
 //! are several, the best one to the end), cross-validate it over loaded seats, and compare
 //! it with the current model by held-out error and information criteria.
 
-use crate::effects::{propose, Applied, Candidate, Start};
+use crate::effects::{Applied, Candidate, Effect, EffectStart, ProposeCx};
 use crate::error::LoopResult;
 use crate::evaluate::Evaluator;
 use crate::fit::{fit, FitOutcome, FitSettings};
@@ -61,28 +61,45 @@ pub(crate) fn cross_validate(
     Ok(sse / n.max(1) as f64)
 }
 
-pub(crate) type Scoring<'a> = (&'a FitSettings, &'a FitSettings);
-
 /// A scored candidate model and the model seats it located.
 pub(crate) type ScoredLocated = (Scored, Vec<usize>);
 
+/// What every candidate of one round is scored against: the current model with its
+/// criteria, the data, the fit settings (full and cross-validation), the folds and the
+/// margin.
+pub(crate) struct RoundCx<'r> {
+    pub current: &'r Scored,
+    /// (BIC, AIC) of the current model.
+    pub criteria: (f64, f64),
+    pub prep: &'r Prepared,
+    pub ln_bounds: (f64, f64),
+    pub settings: &'r FitSettings,
+    pub cv_settings: &'r FitSettings,
+    /// Fold of each point and the number of folds.
+    pub folds: (&'r [usize], usize),
+    pub params: &'r LoopParams,
+}
+
 /// Fits, cross-validates and scores one candidate; the row, and the scored model if it was
 /// fitted and converged.
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn evaluate_candidate(
     cand: &Candidate,
-    current: &Scored,
-    (cur_bic, cur_aic): (f64, f64),
+    rx: &RoundCx<'_>,
     ev: &mut Evaluator<'_>,
-    prep: &Prepared,
-    ln_bounds: (f64, f64),
-    (settings, cv_settings): Scoring<'_>,
-    (folds, k_folds): (&[usize], usize),
-    params: &LoopParams,
     stats: &mut LoopStats,
 ) -> LoopResult<(EvidenceRow, Option<ScoredLocated>)> {
+    let RoundCx {
+        current,
+        criteria: (cur_bic, cur_aic),
+        prep,
+        ln_bounds,
+        settings,
+        cv_settings,
+        folds: (folds, k_folds),
+        params,
+    } = *rx;
     let mut row = EvidenceRow {
-        candidate: cand.name().to_string(),
+        candidate: cand.name.clone(),
         status: RowStatus::Fitted,
         note: String::new(),
         rms: None,
@@ -96,17 +113,34 @@ pub(crate) fn evaluate_candidate(
         meets_margin: false,
         verdict: String::new(),
     };
-    if let Some(reason) = cand.not_identifiable(prep) {
-        row.status = if reason.starts_with("not applicable") {
-            RowStatus::NotApplicable
-        } else {
-            RowStatus::NotIdentifiable
-        };
+    let effect = match &cand.effect {
+        Effect::Static(e) => e.clone(),
+        Effect::Dynamic(_) => {
+            let reason = "not applicable: a dynamic effect needs a wheel-load time series, not deflection lines".to_string();
+            row.status = RowStatus::NotApplicable;
+            row.verdict = reason.clone();
+            row.note = reason;
+            return Ok((row, None));
+        }
+    };
+    if let Some(reason) = effect.not_identifiable(prep) {
+        row.status = RowStatus::NotIdentifiable;
         row.verdict = reason.clone();
         row.note = reason;
         return Ok((row, None));
     }
-    let starts: Vec<Start> = match propose(cand, &current.applied, &current.fit, ev)? {
+    let proposed = if current.applied.contains(&cand.name) && !effect.repeatable() {
+        Err("already in the model".to_string())
+    } else {
+        effect.propose(&mut ProposeCx {
+            applied: &current.applied,
+            fit: &current.fit,
+            evaluator: ev,
+            name: &cand.name,
+            noise_sd: params.noise.sd(),
+        })?
+    };
+    let starts: Vec<(Applied, EffectStart)> = match proposed {
         Err(reason) => {
             row.status = if reason.starts_with("already") {
                 RowStatus::AlreadyInModel
@@ -123,7 +157,10 @@ pub(crate) fn evaluate_candidate(
             row.verdict = row.note.clone();
             return Ok((row, None));
         }
-        Ok(s) => s,
+        Ok(s) => s
+            .into_iter()
+            .map(|st| (current.applied.with(&cand.name, cand.slot, &st), st))
+            .collect(),
     };
     // Several starts: each gets a short scouting fit, the best one is fitted to the end.
     let scout = FitSettings {
@@ -131,13 +168,13 @@ pub(crate) fn evaluate_candidate(
         ..settings.clone()
     };
     let several = starts.len() > 1;
-    let mut best: Option<(FitOutcome, Start)> = None;
+    let mut best: Option<(FitOutcome, (Applied, EffectStart))> = None;
     let mut errors = Vec::new();
     for s in starts {
-        let specs = s.applied.specs(prep, ln_bounds);
+        let specs = s.0.specs(prep, ln_bounds);
         match fit(
             ev,
-            &s.model,
+            &s.1.model,
             &specs,
             None,
             if several { &scout } else { settings },
@@ -148,7 +185,7 @@ pub(crate) fn evaluate_candidate(
                     best = Some((f, s));
                 }
             }
-            Err(e) => errors.push(format!("{}: {e}", s.note)),
+            Err(e) => errors.push(format!("{}: {e}", s.1.note)),
         }
     }
     if several {
@@ -158,17 +195,16 @@ pub(crate) fn evaluate_candidate(
                     stats.add(&f, false);
                     best = Some((f, s));
                 }
-                Err(e) => errors.push(format!("{}: {e}", s.note)),
+                Err(e) => errors.push(format!("{}: {e}", s.1.note)),
             }
         }
     }
-    let Some((f, start)) = best else {
+    let Some((f, (applied, start))) = best else {
         row.status = RowStatus::Failed;
         row.note = errors.join("; ");
         row.verdict = format!("model could not be evaluated: {}", row.note);
         return Ok((row, None));
     };
-    let located: Vec<usize> = start.applied.gaps.clone();
     row.note = start.note.clone();
     row.rms = Some((f.rss / f.n_fitted as f64).sqrt() * 1e-3);
     row.parameters = effect_parameters(&f, prep);
@@ -177,7 +213,7 @@ pub(crate) fn evaluate_candidate(
         .iter()
         .filter_map(|&j| prep.seat_number(j))
         .collect();
-    let n_located = located.len();
+    let n_located = applied.n_located();
     row.effective_params = Some(f.effective_params + n_located as f64);
     let (bic, aic) = criteria(&f, n_located);
     row.delta_bic = Some(bic - cur_bic);
@@ -213,7 +249,7 @@ pub(crate) fn evaluate_candidate(
         row,
         Some((
             Scored {
-                applied: start.applied,
+                applied,
                 fit: f,
                 cv_ms,
                 located: n_located,

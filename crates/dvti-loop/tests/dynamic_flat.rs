@@ -10,10 +10,8 @@
 //! Truth and fitting model share the physics but not the integration: the truth integrates
 //! with RK4 at 10 substeps per sample, the fitting model with 3.
 
-use dvti_loop::dynamic_loop::{run_dynamic_loop, DynamicParams};
-use dvti_loop::effects::dynamic::{
-    DynamicCandidate, DynamicSetup, WheelFlat, WheelLoadModel, WheelLoadSeries,
-};
+use dvti_loop::dynamic_loop::{run_dynamic_loop, run_dynamic_loop_on, BaseModel, DynamicParams};
+use dvti_loop::effects::dynamic::{DynamicSetup, WheelFlat, WheelLoadModel, WheelLoadSeries};
 use dvti_loop::LoopResult;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -175,7 +173,7 @@ fn wheel_flat_is_found_and_sized() {
         &m,
         &model,
         &setup(),
-        &DynamicCandidate::library(),
+        &dvti_loop::Candidate::dynamic_library(),
         &DynamicParams::default(),
     )
     .unwrap();
@@ -242,7 +240,7 @@ fn no_flat_adds_nothing() {
         &m,
         &model,
         &setup(),
-        &DynamicCandidate::library(),
+        &dvti_loop::Candidate::dynamic_library(),
         &DynamicParams::default(),
     )
     .unwrap();
@@ -256,4 +254,28 @@ fn no_flat_adds_nothing() {
         .tests
         .iter()
         .any(|t| t.name == "wheel_revolution" && t.structured));
+}
+
+/// A base prediction given by the caller (the scenario's base co-simulation) replaces the
+/// loop's own base run: the same report, no base run and one model run fewer; a given
+/// prediction of the wrong length is refused.
+#[test]
+fn a_given_base_prediction_is_not_simulated_again() {
+    let m = measured(0.4e-3, 9);
+    let model = HertzWheel::new(3);
+    let library = dvti_loop::Candidate::dynamic_library();
+    let params = DynamicParams::default();
+    let (own, own_stats) = run_dynamic_loop(&m, &model, &setup(), &library, &params).unwrap();
+    assert_eq!(own_stats.base_runs, 1);
+    let base = model
+        .wheel_load(&vec![0.0; m.values.len()], m.sample_rate)
+        .unwrap();
+    let given = BaseModel::with_prediction(&model, &base);
+    let (r, stats) = run_dynamic_loop_on(&m, given, &setup(), &library, &params).unwrap();
+    assert_eq!(r, own);
+    assert_eq!(stats.base_runs, 0);
+    assert_eq!(stats.model_runs + 1, own_stats.model_runs);
+    let short = BaseModel::with_prediction(&model, &base[1..]);
+    let e = run_dynamic_loop_on(&m, short, &setup(), &library, &params).unwrap_err();
+    assert!(e.to_string().contains("the given base prediction"), "{e}");
 }

@@ -4,7 +4,6 @@
 //! file, and the candidates the dynamic effects of the library (a wheel flat is fitted;
 //! discrete support, dipped joints and stiffness transitions are tested for).
 
-use super::run::declared_name;
 use crate::data::read_wheel_load;
 use crate::exec::dynamics::setup::cosim_setup;
 use crate::exec::dynamics::simulate::check_extent;
@@ -15,9 +14,7 @@ use crate::exec::{ExecError, StageCtx};
 use crate::ir::{ClosedLoop, DataFile, Scenario};
 use crate::syntax::Span;
 use dvti_loop::dynamic_loop::DynamicStats;
-use dvti_loop::effects::dynamic::{
-    DynamicCandidate, DynamicSetup, RailDip, WheelLoadModel, WheelLoadSeries,
-};
+use dvti_loop::effects::dynamic::{DynamicSetup, RailDip, WheelLoadModel, WheelLoadSeries};
 use dvti_loop::effects::Candidate;
 use dvti_loop::structure::StructureParams;
 use dvti_loop::{CosimWheelLoad, DynamicParams, DynamicReport, LoopError, LoopResult};
@@ -159,18 +156,16 @@ pub(super) fn wheel_load_loop(
     let dsetup = model
         .dynamic_setup(spacing, &dvti_dyn::ModesParams::default())
         .map_err(err)?;
-    let candidates: Vec<DynamicCandidate> = l
+    let candidates: Vec<Candidate> = l
         .candidates
         .iter()
-        .filter_map(|e| match &e.candidate {
-            Candidate::Dynamic(d) => Some(d.clone()),
-            _ => None,
-        })
+        .filter(|e| e.candidate.is_dynamic())
+        .map(|e| e.candidate.clone())
         .collect();
     let skipped: Vec<String> = l
         .candidates
         .iter()
-        .filter(|e| !matches!(e.candidate, Candidate::Dynamic(_)))
+        .filter(|e| !e.candidate.is_dynamic())
         .map(|e| format!("`{}`", e.name))
         .collect();
     let params = DynamicParams {
@@ -200,12 +195,7 @@ pub(super) fn wheel_load_loop(
                 "report this: the co-simulation model supports rail dips",
             )
         })?;
-    let mut report = fit.report;
-    for row in &mut report.rows {
-        if let Some(name) = declared_name(l, &row.candidate) {
-            row.candidate = name;
-        }
-    }
+    let report = fit.report;
     Ok(WheelLoadLoop {
         file: measured.file,
         column: measured.column,
@@ -237,7 +227,7 @@ fn fit_series(
     series: &WheelLoadSeries,
     model: &BaseOnce<'_>,
     dsetup: &DynamicSetup,
-    candidates: &[DynamicCandidate],
+    candidates: &[Candidate],
     params: &DynamicParams,
 ) -> Result<Option<Fit>, LoopError> {
     let (report, stats) = dvti_loop::run_dynamic_loop(series, model, dsetup, candidates, params)?;

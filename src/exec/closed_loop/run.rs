@@ -63,9 +63,8 @@ pub(super) fn deflection_loop(
         calibration: m.setup.clone(),
         least_squares,
     };
-    let (mut report, stats) = dvti_loop::run_loop(&measured.data, &setup, &candidates, &params)
+    let (report, stats) = dvti_loop::run_loop(&measured.data, &setup, &candidates, &params)
         .map_err(|e| loop_error(e, l, measured))?;
-    rename_candidates(&mut report, l);
     for (what, v) in [
         ("RMS error before", report.before.rms),
         ("RMS error after", report.after.rms),
@@ -103,41 +102,6 @@ pub(crate) fn folds_warning(l: &ClosedLoop, seats: usize) -> Option<crate::diag:
         .with_label(l.span_of("folds"), format!("{used} folds are used"))
         .with_help(format!("write `folds = {used}` or fewer"))
     })
-}
-
-/// The declared block name of a candidate physics, when that physics is declared once.
-pub(super) fn declared_name(l: &ClosedLoop, physics: &str) -> Option<String> {
-    let mut it = l
-        .candidates
-        .iter()
-        .filter(|e| e.candidate.name() == physics);
-    match (it.next(), it.next()) {
-        (Some(e), None) if e.name != physics => Some(e.name.clone()),
-        _ => None,
-    }
-}
-
-/// The evidence table names candidates by physics; show the declared block names instead
-/// when each physics is declared once.
-fn rename_candidates(report: &mut LoopReport, l: &ClosedLoop) {
-    let lookup = |physics: &str| declared_name(l, physics);
-    for round in &mut report.rounds {
-        for row in &mut round.rows {
-            if let Some(n) = lookup(&row.candidate) {
-                row.candidate = n;
-            }
-        }
-        if let Some(a) = round.accepted.as_mut() {
-            if let Some(n) = lookup(a) {
-                *a = n;
-            }
-        }
-    }
-    for c in &mut report.chosen {
-        if let Some(n) = lookup(&c.candidate) {
-            c.candidate = n;
-        }
-    }
 }
 
 /// A loop error at the loop's declaration; FEM point errors go to the file row.

@@ -12,22 +12,26 @@
 //! the largest and dropped; the residual itself is exact. The normal matrix is banded (params
 //! ordered along the track) and is solved by a banded Cholesky, O(n·bw²).
 
-use super::banded::banded_cholesky_solve;
 use super::influence::SeatInfluence;
 use super::output::{rms_max, Bound, Calibration, CalibrationStats, IterationRecord, Method};
 use super::CalibrationProgress;
 use super::{end_means, interpolated_compliance, zimmermann_support, CalibrationSetup, SeatModel};
 use crate::benkelman::DeflectionData;
 use crate::error::{FemError, FemResult};
+use crate::linalg::Banded;
 use serde::Serialize;
+
+/// mm² per m²: the residuals of the cost are in mm (well-scaled normal equations).
+pub const MM2_PER_M2: f64 = 1e6;
 
 /// Parameters of the least-squares calibrator.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LeastSquaresParams {
     /// Iteration limit (accepted + rejected trial steps).
     pub max_iterations: usize,
-    /// Tikhonov weight α (mm²) on (ln k_{j+1} − ln k_j)² between neighbouring parameters
-    /// (boundary blocks count as the end seats' neighbours); 0 = off.
+    /// Tikhonov weight α (m², SI like every other parameter) on (ln k_{j+1} − ln k_j)²
+    /// between neighbouring parameters (boundary blocks count as the end seats'
+    /// neighbours); 0 = off. The cost is kept in mm² inside: α·1e6 there.
     pub regularization: f64,
     /// Lower bound of the calibrated-layer stiffness (N/m).
     pub lower_bound: f64,
@@ -51,7 +55,7 @@ impl Default for LeastSquaresParams {
             max_iterations: 100,
             // Light smoothing: +1 % RMS on the real files, but it pins the alternating
             // null-space mode where only every other seat is measured (section 4 inside).
-            regularization: 1e-3,
+            regularization: 1e-9,
             // 1 kN/mm … 20 000 kN/mm: far outside any real ballast (30–300 kN/mm).
             lower_bound: 1e6,
             upper_bound: 2e10,
@@ -246,7 +250,7 @@ pub fn calibrate_least_squares_observed(
         }
     }
     let half_width = params.jacobian_reach + model.max_gap();
-    let alpha = params.regularization;
+    let alpha = params.regularization * MM2_PER_M2;
 
     let problem = Problem {
         par,
@@ -493,24 +497,34 @@ fn damped_step(
         .map(|r| r[0])
         .fold(0.0, f64::max)
         .max(f64::MIN_POSITIVE);
-    let mut a = vec![vec![0.0; bw + 1]; n];
+    let mut a = Banded::zeros(n, bw);
     let mut rhs = vec![0.0; n];
     for q in 0..n {
         if active[q] {
-            a[q][0] = 1.0;
+            a.set(q, 0, 1.0);
             continue;
         }
         // Marquardt scaling with a floor so parameters the data barely see stay put.
         let d = band[q][0].max(1e-9 * max_diag);
-        a[q][0] = band[q][0] + lambda * d + 1e-12 * max_diag;
+        a.set(q, 0, band[q][0] + lambda * d + 1e-12 * max_diag);
         for (off, &v) in band[q].iter().enumerate().skip(1) {
             if q + off < n && !active[q + off] {
-                a[q][off] = v;
+                a.set(q, off, v);
             }
         }
         rhs[q] = -grad[q];
     }
-    let step = banded_cholesky_solve(&a, &rhs)?;
+    // The one banded Cholesky of the crate; the error keeps the calibrator's wording.
+    let step = a
+        .factor("least-squares step")
+        .map_err(|e| match e {
+            FemError::NotPositiveDefinite { stage, row } => FemError::LinearAlgebra {
+                stage,
+                what: format!("normal matrix not positive definite at parameter {row}"),
+            },
+            other => other,
+        })?
+        .solve(&rhs);
     if step.iter().any(|v| !v.is_finite()) {
         return Err(FemError::NonFinite("least-squares step".into()));
     }
