@@ -8,13 +8,12 @@
 //! at seats 10–20 below 0.17 mm with the largest at seat 10, 0.6 m; least squares below the
 //! procedure's RMS.
 
-mod exec_static_support;
 
 use dvti::exec::stiffness::calibrated_track;
 use dvti::exec::StageCtx;
 use dvti::ir::Report;
-use exec_static_support as sup;
-use exec_static_support::run;
+use crate::static_support as sup;
+use crate::static_support::run;
 
 fn table<'a>(s: &'a [dvti::report::Section], id: &str) -> &'a dvti::report::Table {
     s.iter()

@@ -2,14 +2,13 @@
 //! errors (from the reader, and from the FEM crate's point checks mapped back to their row),
 //! seats that do not fit the declared section are an error, and tracks without seat count.
 
-mod exec_static_support;
 
 use dvti::data::DataErrorKind;
 use dvti::exec::stiffness::calibrated_track;
 use dvti::exec::{ExecError, StageCtx};
 use dvti::ir::Spacing;
-use exec_static_support as sup;
-use exec_static_support::run;
+use crate::static_support as sup;
+use crate::static_support::run;
 use std::io::Write;
 
 /// A track calibrated (least squares) against a temporary file with `text`.

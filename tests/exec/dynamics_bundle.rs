@@ -2,11 +2,10 @@
 //! `write_bundle` twice: the bundles are byte-identical except `timing.json`, every table
 //! and figure the reports ask for is there, and the SVGs are self-contained.
 
-mod exec_dynamics_support;
 
 use dvti::report::bundle::build_bundle;
 use dvti::report::write_bundle;
-use exec_dynamics_support as sup;
+use crate::dynamics_support as sup;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 

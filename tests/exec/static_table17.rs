@@ -6,13 +6,12 @@
 //! does not state (see crates/dvti-fem/tests/table17.rs), so they are shown beside ours, and
 //! only the field-side mat row is asserted (n, max, min, mean within 0.005 mm).
 
-mod exec_static_support;
 
 use dvti::exec::StageCtx;
 use dvti::ir::Report;
 use dvti::report::{Cell, Table};
-use exec_static_support as sup;
-use exec_static_support::run;
+use crate::static_support as sup;
+use crate::static_support::run;
 
 fn table17(file: &str, q: f64) -> Table {
     let track = sup::calibrated(file, q, sup::least_squares());

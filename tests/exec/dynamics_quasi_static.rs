@@ -4,11 +4,10 @@
 //! sample (the modal track's residual flexibility makes its statics exact; 0.1 % of the
 //! largest deflection allowed), and the wheel loads stay at the static load.
 
-mod exec_dynamics_support;
 
 use dvti::exec::stiffness::{fem_rail, seat_template};
 use dvti::solve::fem::{Mesh, PointLoad, StaticSolver, Track};
-use exec_dynamics_support as sup;
+use crate::dynamics_support as sup;
 
 fn scenario() -> String {
     format!(

@@ -4,9 +4,8 @@
 //! step the contact cannot take is a diagnostic naming the contact frequency and the largest
 //! admissible step.
 
-mod exec_dynamics_support;
 
-use exec_dynamics_support as sup;
+use crate::dynamics_support as sup;
 
 fn scenario(extra: &str) -> String {
     format!(

@@ -3,13 +3,12 @@
 //! Table 40's labelled comparison with the dissertation, Table 41's DB 1993 column computed by
 //! `analytic::db1993`, the ESD overlay of the hybrid runs, and sharing of stages.
 
-mod exec_dynamics_support;
 
 use dvti::exec::graph::plan_study;
 use dvti::exec::Unit;
 use dvti::report::sections::study;
 use dvti::report::Table;
-use exec_dynamics_support as sup;
+use crate::dynamics_support as sup;
 
 fn text() -> String {
     format!(

@@ -3,9 +3,8 @@
 //! rigid-body frequencies of the declared parameters, and the Table 33 comparison carries the
 //! dissertation's printed values.
 
-mod exec_dynamics_support;
 
-use exec_dynamics_support as sup;
+use crate::dynamics_support as sup;
 
 const TWO_PI: f64 = 2.0 * std::f64::consts::PI;
 

@@ -2,9 +2,8 @@
 //! filtered wheel load of every wheel stays at its static value within 0.1 % (the
 //! validation), the modal track is built once per track and the run is deterministic.
 
-mod exec_dynamics_support;
 
-use exec_dynamics_support as sup;
+use crate::dynamics_support as sup;
 
 fn scenario() -> String {
     format!(

@@ -1,0 +1,8 @@
+//! The lang integration tests in one binary (one link instead of one per file).
+
+mod cli;
+mod diagnostics;
+mod effects;
+mod fuzz;
+mod resolve;
+mod syntax;
