@@ -11,9 +11,8 @@
 //! rail passes the dip (the leading wheel after 0.28 s, the fourth after 0.93 s); with
 //! `mirror_rails` the dip lies on both rails.
 
-mod cosim_fixture;
-#[path = "../../dvti-dyn/tests/common/mod.rs"]
-mod loco;
+use crate::cosim_fixture;
+use crate::loco;
 
 use cosim_fixture::{n_samples, rails_with, run_params, DIST, FS, LEAD, NOISE, SPEED, WHEEL};
 use dvti_dyn::{simulate, CosimParams, ModesParams, Profile, WheelExcitation};

@@ -5,7 +5,7 @@
 //! effect met the stated margin when it was added, the error never grows, and the loop's
 //! base fit reproduces dvti-fem's least-squares calibration (same objective) within 1 %.
 
-mod common;
+use crate::common;
 
 use dvti_loop::effects::Candidate;
 use dvti_loop::report::RowStatus;

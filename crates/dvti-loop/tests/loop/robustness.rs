@@ -2,7 +2,7 @@
 //! the report serialises; tiny or degenerate data sets never panic and say per candidate why
 //! they cannot be identified; invalid settings are errors that name the parameter.
 
-mod common;
+use crate::common;
 
 use common::*;
 use dvti_fem::benkelman::{DeflectionData, DeflectionPoint};

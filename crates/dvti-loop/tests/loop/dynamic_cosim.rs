@@ -16,9 +16,8 @@
 //! alone); the step convergence of the flat's peak is dvti-dyn's test
 //! (`wheel_excitation::flat_peak_converges_as_the_step_is_halved`).
 
-mod cosim_fixture;
-#[path = "../../dvti-dyn/tests/common/mod.rs"]
-mod loco;
+use crate::cosim_fixture;
+use crate::loco;
 
 use cosim_fixture::{n_samples, rails_with, run_params, DIST, FS, NOISE, SPEED, WHEEL};
 use dvti_dyn::{simulate, CosimParams, ModesParams, WheelExcitation};

@@ -7,7 +7,7 @@
 //!
 //! Noise level: sd = √(0.004² + 0.01²/12) mm = 0.00493 mm (declared to the loop).
 
-mod common;
+use crate::common;
 
 use common::*;
 use dvti_loop::effects::{registry, Candidate, SettingValue};

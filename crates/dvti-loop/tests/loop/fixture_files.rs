@@ -3,7 +3,7 @@
 //! This test regenerates it and checks the committed file is byte-identical, so the fixture
 //! always comes from the documented truth. `DVTI_WRITE_FIXTURES=1` rewrites it.
 
-mod common;
+use crate::common;
 
 use common::{csv_text, Truth, TruthEffect};
 use std::path::Path;

@@ -4,7 +4,7 @@
 //! |ours − printed| ≤ 0.005 mm (0.05 %). Two printed sds (0.08 for both mat rows) are 0.074 in
 //! the data, which also gives the printed CVs (3.4, 3.7 %): those sds are asserted to 0.01 mm.
 
-mod common;
+use crate::common;
 
 use dvti_fem::benkelman::{section4, table17_stats, SeatFilter, Table17Stats};
 

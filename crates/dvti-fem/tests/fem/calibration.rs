@@ -9,7 +9,7 @@
 //! (dissertation: 6), 450 compared values, final residuals at seats 10–20 of about ±0.1 mm
 //! with the largest at seat 10, 0.6 m (the dissertation's "measurement error", 0.17 mm).
 
-mod common;
+use crate::common;
 
 use dvti_fem::benkelman::{DeflectionData, DeflectionPoint};
 use dvti_fem::calibrate::dissertation::{calibrate_dissertation, DissertationParams};
