@@ -2,7 +2,7 @@
 //! canonical formatter ([`fmt::format_module`]).
 //!
 //! [`parse`] never panics, whatever bytes it is given (property-tested in
-//! `tests/lang_fuzz.rs`); malformed input is a [`SyntaxError`].
+//! `tests/lang/fuzz.rs`); malformed input is a [`SyntaxError`].
 
 pub mod ast;
 pub mod erase;

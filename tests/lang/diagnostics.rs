@@ -98,7 +98,7 @@ fn every_fixture_is_tested() {
         "unknown_field",
         "loop_effect_settings",
         "loop_unknown_physics",
-        // Checks clean; fails when its data file is read (tests/exec_error_fixtures.rs).
+        // Checks clean; fails when its data file is read (tests/exec/error_fixtures.rs).
         "malformed_csv_row",
     ];
     for entry in std::fs::read_dir("tests/fixtures/errors").unwrap() {

@@ -8,7 +8,7 @@
 //! - generated valid files: they parse, format idempotently, keep their meaning and every
 //!   comment.
 //!
-//! Run longer with e.g. `PROPTEST_CASES=100000 cargo test --release -p dvti --test lang_fuzz`
+//! Run longer with e.g. `PROPTEST_CASES=100000 cargo test --release -p dvti --test lang fuzz`
 //! (docs/LANGUAGE.md, "Robustness").
 
 use dvti::resolve::check_source;

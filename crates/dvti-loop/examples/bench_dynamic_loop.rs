@@ -7,7 +7,7 @@
 //! `cargo run --release -p dvti-loop --example bench_dynamic_loop`.
 //!
 //! The data come from the same co-simulation with the flat given as a wheel excitation (a
-//! benchmark measures time; `tests/dynamic_cosim.rs` checks the result).
+//! benchmark measures time; `tests/loop/dynamic_cosim.rs` checks the result).
 
 #[path = "../tests/cosim_fixture/mod.rs"]
 mod cosim_fixture;

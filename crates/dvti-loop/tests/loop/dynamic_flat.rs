@@ -5,7 +5,7 @@
 //!
 //! The vehicle–track model is a single wheel on a Hertz spring over a one-mass track whose
 //! stiffness varies at the sleeper-passing frequency (discrete support), implemented here
-//! as a fast stand-in; `tests/dynamic_cosim.rs` runs the same loop against dvti-dyn's
+//! as a fast stand-in; `tests/loop/dynamic_cosim.rs` runs the same loop against dvti-dyn's
 //! co-simulation (`CosimWheelLoad`).
 //! Truth and fitting model share the physics but not the integration: the truth integrates
 //! with RK4 at 10 substeps per sample, the fitting model with 3.

@@ -1,6 +1,6 @@
 //! The dipped-joint candidate against dvti-dyn's co-simulation: a wheel-load series of the
 //! Bo'Bo' locomotive's leading right wheel on the modal ballasted track of
-//! `tests/dynamic_cosim.rs` (same declared values, rebuilt here), generated WITH a local
+//! `tests/loop/dynamic_cosim.rs` (same declared values, rebuilt here), generated WITH a local
 //! dip of the rail plus seeded Gaussian noise, run against [`CosimWheelLoad`] without it.
 //!
 //! Truth and fitting path share the physics but are configured independently: the truth's
@@ -106,7 +106,7 @@ fn model() -> (CosimWheelLoad, DynamicSetup) {
     (m, setup)
 }
 
-/// The library with the coarser flat search of `tests/dynamic_cosim.rs` (and its 40
+/// The library with the coarser flat search of `tests/loop/dynamic_cosim.rs` (and its 40
 /// revolution harmonics, reasons there); the dipped joint with its defaults.
 fn candidates() -> Vec<Candidate> {
     Candidate::dynamic_library()

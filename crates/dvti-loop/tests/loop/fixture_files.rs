@@ -1,4 +1,4 @@
-//! The root crate's end-to-end loop test (tests/exec_loop_voids.rs) reads a Benkelman file
+//! The root crate's end-to-end loop test (tests/exec/loop_voids.rs) reads a Benkelman file
 //! made by this crate's truth generator: three hanging sleepers measured at two wheel loads.
 //! This test regenerates it and checks the committed file is byte-identical, so the fixture
 //! always comes from the documented truth. `DVTI_WRITE_FIXTURES=1` rewrites it.
