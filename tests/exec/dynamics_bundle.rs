@@ -2,10 +2,9 @@
 //! `write_bundle` twice: the bundles are byte-identical except `timing.json`, every table
 //! and figure the reports ask for is there, and the SVGs are self-contained.
 
-
+use crate::dynamics_support as sup;
 use dvti::report::bundle::build_bundle;
 use dvti::report::write_bundle;
-use crate::dynamics_support as sup;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 

@@ -2,7 +2,6 @@
 //! filtered wheel load of every wheel stays at its static value within 0.1 % (the
 //! validation), the modal track is built once per track and the run is deterministic.
 
-
 use crate::dynamics_support as sup;
 
 fn scenario() -> String {

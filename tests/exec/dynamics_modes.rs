@@ -3,7 +3,6 @@
 //! rigid-body frequencies of the declared parameters, and the Table 33 comparison carries the
 //! dissertation's printed values.
 
-
 use crate::dynamics_support as sup;
 
 const TWO_PI: f64 = 2.0 * std::f64::consts::PI;

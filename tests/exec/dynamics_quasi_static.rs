@@ -4,10 +4,9 @@
 //! sample (the modal track's residual flexibility makes its statics exact; 0.1 % of the
 //! largest deflection allowed), and the wheel loads stay at the static load.
 
-
+use crate::dynamics_support as sup;
 use dvti::exec::stiffness::{fem_rail, seat_template};
 use dvti::solve::fem::{Mesh, PointLoad, StaticSolver, Track};
-use crate::dynamics_support as sup;
 
 fn scenario() -> String {
     format!(

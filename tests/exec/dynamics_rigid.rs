@@ -4,7 +4,6 @@
 //! step the contact cannot take is a diagnostic naming the contact frequency and the largest
 //! admissible step.
 
-
 use crate::dynamics_support as sup;
 
 fn scenario(extra: &str) -> String {

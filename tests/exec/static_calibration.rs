@@ -8,12 +8,11 @@
 //! at seats 10–20 below 0.17 mm with the largest at seat 10, 0.6 m; least squares below the
 //! procedure's RMS.
 
-
+use crate::static_support as sup;
+use crate::static_support::run;
 use dvti::exec::stiffness::calibrated_track;
 use dvti::exec::StageCtx;
 use dvti::ir::Report;
-use crate::static_support as sup;
-use crate::static_support::run;
 
 fn table<'a>(s: &'a [dvti::report::Section], id: &str) -> &'a dvti::report::Table {
     s.iter()

@@ -4,7 +4,7 @@
 //! the stated tolerance. The "dissertation (printed)" columns are checked to hold exactly the
 //! printed values, and their difference column to equal computed − printed.
 
-
+use crate::static_support as sup;
 use dvti::exec::closed_form::run;
 use dvti::exec::StageCtx;
 use dvti::ir::{
@@ -14,7 +14,6 @@ use dvti::ir::{
 use dvti::report::sections::closed_form::sections;
 use dvti::report::{Cell, Section, Table};
 use dvti::syntax::Span;
-use crate::static_support as sup;
 
 fn kmh(v: f64) -> f64 {
     v / 3.6

@@ -2,13 +2,12 @@
 //! errors (from the reader, and from the FEM crate's point checks mapped back to their row),
 //! seats that do not fit the declared section are an error, and tracks without seat count.
 
-
+use crate::static_support as sup;
+use crate::static_support::run;
 use dvti::data::DataErrorKind;
 use dvti::exec::stiffness::calibrated_track;
 use dvti::exec::{ExecError, StageCtx};
 use dvti::ir::Spacing;
-use crate::static_support as sup;
-use crate::static_support::run;
 use std::io::Write;
 
 /// A track calibrated (least squares) against a temporary file with `text`.

@@ -2,13 +2,12 @@
 //! mean 1.05 mm at 105 kN, 75 seats): the FEM's static maximum deflections reproduce the
 //! declared sd within 2 % and the mean within 0.01 %, deterministically for a seed.
 
-
+use crate::static_support as sup;
+use crate::static_support::run;
 use dvti::exec::stiffness::calibrated_track;
 use dvti::exec::StageCtx;
 use dvti::ir::{StiffnessKind, StiffnessSource, Track};
 use dvti::syntax::Span;
-use crate::static_support as sup;
-use crate::static_support::run;
 
 fn stand_in(sd_mm: f64, seed: u64, wheel_load: Option<f64>) -> Track {
     Track {

@@ -6,12 +6,11 @@
 //! does not state (see crates/dvti-fem/tests/table17.rs), so they are shown beside ours, and
 //! only the field-side mat row is asserted (n, max, min, mean within 0.005 mm).
 
-
+use crate::static_support as sup;
+use crate::static_support::run;
 use dvti::exec::StageCtx;
 use dvti::ir::Report;
 use dvti::report::{Cell, Table};
-use crate::static_support as sup;
-use crate::static_support::run;
 
 fn table17(file: &str, q: f64) -> Table {
     let track = sup::calibrated(file, q, sup::least_squares());

@@ -3,12 +3,11 @@
 //! Table 40's labelled comparison with the dissertation, Table 41's DB 1993 column computed by
 //! `analytic::db1993`, the ESD overlay of the hybrid runs, and sharing of stages.
 
-
+use crate::dynamics_support as sup;
 use dvti::exec::graph::plan_study;
 use dvti::exec::Unit;
 use dvti::report::sections::study;
 use dvti::report::Table;
-use crate::dynamics_support as sup;
 
 fn text() -> String {
     format!(

@@ -1,8 +1,8 @@
 //! The dvti-fem integration tests in one binary (one link).
 
+mod calibration;
 #[path = "../common/mod.rs"]
 mod common;
-mod calibration;
 mod robustness;
 mod table17;
 mod zimmermann_fem;

@@ -1,7 +1,5 @@
 //! The dvti-loop integration tests in one binary (one link).
 
-#[path = "../../../dvti-dyn/tests/common/mod.rs"]
-mod loco;
 #[path = "../common/mod.rs"]
 mod common;
 #[path = "../cosim_fixture/mod.rs"]
@@ -10,6 +8,8 @@ mod dynamic_cosim;
 mod dynamic_flat;
 mod dynamic_joint;
 mod fixture_files;
+#[path = "../../../dvti-dyn/tests/common/mod.rs"]
+mod loco;
 mod loop_cases;
 mod model_checks;
 mod real_data;
