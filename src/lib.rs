@@ -5,7 +5,7 @@
 //!
 //! The pipeline, one module per step, with typed data between them:
 //!
-//! 1. [`syntax`]: `grammar/dvti.pest` → pest pairs → AST with spans (equality ignores spans);
+//! 1. [`syntax`]: `grammar/dvti.pest` → pest pairs → AST with spans (compared by content through `EraseSpans`);
 //!    also the canonical formatter.
 //! 2. [`resolve`]: names, imports (`stdlib/` and other files), `extends`, units and
 //!    dimensions → the typed [`ir`]. Every error is collected, not only the first.
@@ -20,6 +20,11 @@
 //! [`data`] (readers for the field's file formats), [`input`] (the one safe way every input
 //! file is opened), [`analytic`] (closed-form track formulas) and [`cli`] (the `dvti` binary;
 //! the only place diagnostics are rendered).
+
+#![cfg_attr(
+    not(test),
+    deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
+)]
 
 pub mod analytic;
 pub mod cli;
