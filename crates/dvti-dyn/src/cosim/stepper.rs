@@ -104,47 +104,6 @@ fn not_converged(iterations: usize, residual: f64) -> DynError {
     }
 }
 
-fn solve_small(a: &mut [f64], b: &mut [f64], n: usize) -> bool {
-    for k in 0..n {
-        let mut piv = k;
-        let mut best = a[k * n + k].abs();
-        for i in k + 1..n {
-            let v = a[i * n + k].abs();
-            if v > best {
-                best = v;
-                piv = i;
-            }
-        }
-        if best.is_nan() || best <= 0.0 || !best.is_finite() {
-            return false;
-        }
-        if piv != k {
-            for j in 0..n {
-                a.swap(k * n + j, piv * n + j);
-            }
-            b.swap(k, piv);
-        }
-        let d = a[k * n + k];
-        for i in k + 1..n {
-            let f = a[i * n + k] / d;
-            if f != 0.0 {
-                for j in k..n {
-                    a[i * n + j] -= f * a[k * n + j];
-                }
-                b[i] -= f * b[k];
-            }
-        }
-    }
-    for k in (0..n).rev() {
-        let mut sum = b[k];
-        for j in k + 1..n {
-            sum -= a[k * n + j] * b[j];
-        }
-        b[k] = sum / a[k * n + k];
-    }
-    true
-}
-
 impl VehicleStepper {
     pub(crate) fn new(
         sys: &VehicleSystem,
@@ -332,7 +291,7 @@ impl VehicleStepper {
                 converged = true;
                 break;
             }
-            if !solve_small(&mut b.jac, &mut b.res, na) {
+            if !dvti_fem::linalg::lu_solve_in_place(&mut b.jac, &mut b.res, na) {
                 return Err(DynError::LinearAlgebra {
                     stage: "contact Newton",
                     what: "singular contact Jacobian".into(),

@@ -56,36 +56,54 @@ pub fn lu_solve(a: &[f64], n: usize, b: &[f64]) -> Option<Vec<f64>> {
     }
     let mut m = a.to_vec();
     let mut x = b.to_vec();
-    for c in 0..n {
-        let p = (c..n).max_by(|&i, &j| m[i * n + c].abs().total_cmp(&m[j * n + c].abs()))?;
-        if m[p * n + c] == 0.0 || !m[p * n + c].is_finite() {
-            return None;
-        }
-        if p != c {
-            for k in 0..n {
-                m.swap(c * n + k, p * n + k);
+    lu_solve_in_place(&mut m, &mut x, n).then_some(x)
+}
+
+/// [`lu_solve`] in the caller's buffers, for hot loops: on return `b` holds x and `a` its
+/// elimination; false (buffers undefined) if A is singular or not finite, or the sizes are
+/// wrong. The pivot of each column is its first entry of largest magnitude.
+pub fn lu_solve_in_place(a: &mut [f64], b: &mut [f64], n: usize) -> bool {
+    if a.len() != n * n || b.len() != n {
+        return false;
+    }
+    for k in 0..n {
+        let mut piv = k;
+        let mut best = a[k * n + k].abs();
+        for i in k + 1..n {
+            let v = a[i * n + k].abs();
+            if v > best {
+                best = v;
+                piv = i;
             }
-            x.swap(c, p);
         }
-        let d = m[c * n + c];
-        for r in c + 1..n {
-            let f = m[r * n + c] / d;
+        if best.is_nan() || best <= 0.0 || !best.is_finite() {
+            return false;
+        }
+        if piv != k {
+            for j in 0..n {
+                a.swap(k * n + j, piv * n + j);
+            }
+            b.swap(k, piv);
+        }
+        let d = a[k * n + k];
+        for i in k + 1..n {
+            let f = a[i * n + k] / d;
             if f != 0.0 {
-                for k in c..n {
-                    m[r * n + k] -= f * m[c * n + k];
+                for j in k..n {
+                    a[i * n + j] -= f * a[k * n + j];
                 }
-                x[r] -= f * x[c];
+                b[i] -= f * b[k];
             }
         }
     }
-    for c in (0..n).rev() {
-        let mut s = x[c];
-        for k in c + 1..n {
-            s -= m[c * n + k] * x[k];
+    for k in (0..n).rev() {
+        let mut sum = b[k];
+        for j in k + 1..n {
+            sum -= a[k * n + j] * b[j];
         }
-        x[c] = s / m[c * n + c];
+        b[k] = sum / a[k * n + k];
     }
-    Some(x)
+    true
 }
 
 #[cfg(test)]

@@ -8,4 +8,4 @@ mod banded;
 mod dense;
 
 pub use banded::{Banded, BandedFactor};
-pub use dense::{cholesky, cholesky_solve, lu_solve};
+pub use dense::{cholesky, cholesky_solve, lu_solve, lu_solve_in_place};
