@@ -317,9 +317,12 @@ pub fn run_loop(
         }
     }
     stats.rounds = rounds.len();
-    let report = assemble_report(
-        &prep, &cal, &base_fit, &current, chosen, rounds, stopped, params, k_folds,
-    );
+    let search = Search {
+        chosen,
+        rounds,
+        stopped,
+    };
+    let report = assemble_report(&prep, &cal, &base_fit, &current, search, params, k_folds);
     Ok((report, stats))
 }
 
@@ -328,18 +331,28 @@ fn structure_of(res: &Residuals, f: &FitOutcome, p: &StructureParams) -> Structu
     test_structure(res, f.effective_params, lev.as_ref(), p)
 }
 
-#[allow(clippy::too_many_arguments)]
+/// What the greedy search ended with: the chosen effects (each with the locations its
+/// parameters belong to), its rounds, and why it stopped.
+struct Search {
+    chosen: Vec<(ChosenEffect, Vec<usize>)>,
+    rounds: Vec<Round>,
+    stopped: String,
+}
+
 fn assemble_report(
     prep: &Prepared,
     cal: &dvti_fem::Calibration,
     base_fit: &FitOutcome,
     current: &Scored,
-    chosen: Vec<(ChosenEffect, Vec<usize>)>,
-    rounds: Vec<Round>,
-    stopped: String,
+    search: Search,
     params: &LoopParams,
     k_folds: usize,
 ) -> LoopReport {
+    let Search {
+        chosen,
+        rounds,
+        stopped,
+    } = search;
     let before = Residuals::new(prep, &base_fit.predicted, &params.noise);
     let after = Residuals::new(prep, &current.fit.predicted, &params.noise);
     let summary = |r: &Residuals| ErrorSummary {
