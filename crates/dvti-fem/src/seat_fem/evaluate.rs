@@ -205,29 +205,11 @@ impl Evaluator {
         let factor = k.factor("linear model")?;
         out.factorizations += 1;
         let (loads, load_col) = distinct_loads(&self.geom, model, &self.cases)?;
-        let unit = columns(&factor, n_dofs, loads.len(), |c, x| {
-            for &(d, v) in &loads[c] {
-                x[d] += v;
-            }
-        });
-        let read_seats: Vec<usize> = (0..model.n_seats())
-            .filter(|&m| readings[m].is_some())
-            .collect();
-        let mut read_col = vec![usize::MAX; model.n_seats()];
-        for (c, &m) in read_seats.iter().enumerate() {
-            read_col[m] = c;
-        }
-        let adjoint = if jacobian {
-            columns(&factor, n_dofs, read_seats.len(), |c, x| {
-                if let Some(r) = &readings[read_seats[c]] {
-                    for &(d, v) in &r.terms {
-                        x[d] += v;
-                    }
-                }
-            })
-        } else {
-            Vec::new()
-        };
+        let BaseSolves {
+            unit,
+            read_col,
+            adjoint,
+        } = base_solves(&factor, n_dofs, &loads, readings, jacobian);
         for (c, case) in self.cases.iter().enumerate() {
             let u: Vec<f64> = unit[load_col[c]].iter().map(|x| x * case.force).collect();
             let laws: Vec<LawState> = (0..model.n_seats())
@@ -408,6 +390,52 @@ impl Evaluator {
             force: case.force,
         };
         Ok((state, factor, iterations, factorizations))
+    }
+}
+
+/// The solves every evaluation starts from: the response to each distinct unit load and, for
+/// a Jacobian, the adjoint of each reading (`read_col[m]` is seat m's adjoint column).
+pub(super) struct BaseSolves {
+    pub unit: Vec<Vec<f64>>,
+    pub read_col: Vec<usize>,
+    pub adjoint: Vec<Vec<f64>>,
+}
+
+/// [`BaseSolves`] for the load operators `loads` and the readings of each seat.
+pub(super) fn base_solves(
+    factor: &BandedFactor,
+    n_dofs: usize,
+    loads: &[LoadTerms],
+    readings: &[Option<Reading>],
+    jacobian: bool,
+) -> BaseSolves {
+    let unit = columns(factor, n_dofs, loads.len(), |c, x| {
+        for &(d, v) in &loads[c] {
+            x[d] += v;
+        }
+    });
+    let read_seats: Vec<usize> = (0..readings.len())
+        .filter(|&m| readings[m].is_some())
+        .collect();
+    let mut read_col = vec![usize::MAX; readings.len()];
+    for (c, &m) in read_seats.iter().enumerate() {
+        read_col[m] = c;
+    }
+    let adjoint = if jacobian {
+        columns(factor, n_dofs, read_seats.len(), |c, x| {
+            if let Some(r) = &readings[read_seats[c]] {
+                for &(d, v) in &r.terms {
+                    x[d] += v;
+                }
+            }
+        })
+    } else {
+        Vec::new()
+    };
+    BaseSolves {
+        unit,
+        read_col,
+        adjoint,
     }
 }
 

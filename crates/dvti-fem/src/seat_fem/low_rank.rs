@@ -1,6 +1,8 @@
 //! Gap seats by low-rank updates of the linear factorisation (see [`Evaluator`]).
 
-use super::evaluate::{columns, distinct_loads, CaseState, Evaluation, Evaluator, MAX_NEWTON};
+use super::evaluate::{
+    base_solves, columns, distinct_loads, BaseSolves, CaseState, Evaluation, Evaluator, MAX_NEWTON,
+};
 use super::params::fill_row;
 use super::{dof_s, FemParam, LawState, Reading, StaticModel, OPEN_GAP_TANGENT};
 use crate::error::{FemError, FemResult};
@@ -40,27 +42,11 @@ impl Evaluator {
             .map(|&ja| (0..ng).map(|b| z[b][dof_s(ja)]).collect())
             .collect();
         let (loads, load_col) = distinct_loads(&self.geom, model, &self.cases)?;
-        let unit = columns(&factor, n_dofs, loads.len(), |c, x| {
-            for &(d, v) in &loads[c] {
-                x[d] += v;
-            }
-        });
-        let read_seats: Vec<usize> = (0..n).filter(|&m| readings[m].is_some()).collect();
-        let mut read_col = vec![usize::MAX; n];
-        for (c, &m) in read_seats.iter().enumerate() {
-            read_col[m] = c;
-        }
-        let adjoint = if jacobian {
-            columns(&factor, n_dofs, read_seats.len(), |c, x| {
-                if let Some(r) = &readings[read_seats[c]] {
-                    for &(d, v) in &r.terms {
-                        x[d] += v;
-                    }
-                }
-            })
-        } else {
-            Vec::new()
-        };
+        let BaseSolves {
+            unit,
+            read_col,
+            adjoint,
+        } = base_solves(&factor, n_dofs, &loads, readings, jacobian);
         // Residual of the reduced system and φ at δ.
         let reduced = |delta: &[f64], delta0: &[f64]| -> (Vec<f64>, Vec<f64>, f64) {
             let phi: Vec<f64> = (0..ng)
