@@ -23,9 +23,13 @@ pub fn run(file: &Path) -> ExitCode {
     let Some(module) = checked.modules.first() else {
         return ExitCode::FAILURE;
     };
-    if module.scenarios.is_empty() && module.studies.is_empty() && module.loops.is_empty() {
+    if module.scenarios.is_empty()
+        && module.studies.is_empty()
+        && module.loops.is_empty()
+        && module.tracksides.is_empty()
+    {
         eprintln!(
-            "dvti explain: {} declares no scenario, study or loop",
+            "dvti explain: {} declares no scenario, study, loop or trackside array",
             escape_line(&module.file)
         );
         return ExitCode::FAILURE;
@@ -67,6 +71,12 @@ fn unit(g: &crate::exec::FileGraph<'_>, u: &crate::exec::Unit<'_>) -> String {
             s
         }
         Unit::Loop { l, .. } => format!("{}  uses {}\n", explain_loop(l), ids.join(" ")),
+        Unit::Trackside { t, .. } => format!(
+            "trackside {} ({} record(s)) uses {}\n",
+            t.name,
+            t.records.len(),
+            ids.join(" ")
+        ),
     }
 }
 

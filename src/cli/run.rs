@@ -111,9 +111,13 @@ pub fn run(file: &Path, out: Option<&Path>, max_memory: Option<&str>, mode: Mode
         );
         return ExitCode::FAILURE;
     }
-    if module.scenarios.is_empty() && module.studies.is_empty() && module.loops.is_empty() {
+    if module.scenarios.is_empty()
+        && module.studies.is_empty()
+        && module.loops.is_empty()
+        && module.tracksides.is_empty()
+    {
         eprintln!(
-            "{cmd}: {} declares no scenario, study or loop",
+            "{cmd}: {} declares no scenario, study, loop or trackside array",
             escape_line(&module.file)
         );
         return ExitCode::FAILURE;

@@ -442,6 +442,9 @@ fn parse_allocation_source(src: SourceText) -> Result<AllocationTable, DataError
                     Some("each channel sits at one place: keep one line per channel".into()),
                 )),
                 None => {
+                    if let Some(e) = position_order(&src, &channels, &a) {
+                        problems.push(e);
+                    }
                     seen.insert(a.channel.clone(), line.number);
                     channels.push(a);
                 }
@@ -465,6 +468,37 @@ fn parse_allocation_source(src: SourceText) -> Result<AllocationTable, DataError
     }
     let file = src.name().to_owned();
     problems.finish(AllocationTable { file, channels })
+}
+
+/// Gauges of one rail are listed in the order of their positions (FORMATS.md §4: positions
+/// increase in the direction of travel), so a position that goes back is a typing error in the
+/// file, or a second array mixed in; the error is on the line that goes back.
+fn position_order(
+    src: &SourceText,
+    before: &[ChannelAllocation],
+    a: &ChannelAllocation,
+) -> Option<DataError> {
+    let prev = before.iter().rev().find(|p| p.rail == a.rail)?;
+    (a.position_m < prev.position_m).then(|| {
+        src.error(
+            DataErrorKind::NotIncreasing,
+            src.line_span(a.line),
+            format!(
+                "gauge `{}` at {} m lies before gauge `{}` at {} m (line {}) on the same rail",
+                shorten(&a.channel),
+                crate::format::trimmed(a.position_m, 3),
+                shorten(&prev.channel),
+                crate::format::trimmed(prev.position_m, 3),
+                prev.line
+            ),
+            "position goes back",
+            Some(
+                "list each rail's gauges in the order of their positions along the track, \
+                 which increase in the direction of travel"
+                    .into(),
+            ),
+        )
+    })
 }
 
 fn allocation_row(

@@ -17,6 +17,7 @@ use super::dynamics::{
 };
 use super::geometry::{extent, GeometryOutput, GeometryStage};
 use super::stiffness::{Measurement, MeasurementStage, TrackOutput, TrackStage};
+use super::trackside::{TracksideOutput, TracksideStage};
 use super::Graph;
 use crate::ir;
 use crate::plan::{Handle, StageId};
@@ -86,6 +87,13 @@ pub enum Unit<'m> {
         /// Its stage.
         stage: Handle<LoopOutput>,
     },
+    /// A trackside strain-gauge array.
+    Trackside {
+        /// The block.
+        t: &'m ir::Trackside,
+        /// Its stage.
+        stage: Handle<TracksideOutput>,
+    },
 }
 
 impl Unit<'_> {
@@ -95,12 +103,13 @@ impl Unit<'_> {
             Unit::Scenario { scenario, .. } => &scenario.name,
             Unit::Study { study, .. } => &study.name,
             Unit::Loop { l, .. } => &l.name,
+            Unit::Trackside { t, .. } => &t.name,
         }
     }
 }
 
-/// The graph of a file and its units (scenarios first, then studies, then loops, each in
-/// declaration order).
+/// The graph of a file and its units (scenarios first, then studies, loops and trackside
+/// arrays, each in declaration order).
 pub struct FileGraph<'m> {
     /// The file's name (its stem).
     pub name: String,
@@ -118,6 +127,7 @@ impl FileGraph<'_> {
             Unit::Scenario { stages, .. } => stages.ids(),
             Unit::Study { runs, .. } => runs.iter().flat_map(|(_, s)| s.ids()).collect(),
             Unit::Loop { stage, .. } => self.graph.closure(&[stage.id()]),
+            Unit::Trackside { stage, .. } => vec![stage.id()],
         };
         let mut seen = std::collections::BTreeSet::new();
         raw.into_iter().filter(|i| seen.insert(*i)).collect()
@@ -341,6 +351,10 @@ pub fn build_graph(module: &ir::Module) -> FileGraph<'_> {
         if let Some(stage) = b.closed_loop(l) {
             units.push(Unit::Loop { l, stage });
         }
+    }
+    for t in &module.tracksides {
+        let stage = b.graph.add(TracksideStage { t: t.clone() });
+        units.push(Unit::Trackside { t, stage });
     }
     FileGraph {
         name,

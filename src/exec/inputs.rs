@@ -6,7 +6,8 @@
 //! level, the degenerate-data checks, the FEM crate's point validation and the fit to the
 //! declared section), wagon exports and excitation tables through the geometry stage's
 //! readers, wheel-load series through [`read_wheel_load`]. Files reached only through a study
-//! level or a `loop` block are read as well. A file used twice in the same way (every run of a
+//! level or a `loop` block are read as well, and so are the strain records and allocations of
+//! `trackside` blocks. A file used twice in the same way (every run of a
 //! study on one track) is read once.
 //!
 //! Values the stages would adjust and that are known once the data are read are warnings here
@@ -86,6 +87,16 @@ impl Inputs {
                 } => {
                     self.scenario(scenario);
                     self.wheel_load(file, wheel, *filtered);
+                }
+            }
+        }
+        for t in &m.tracksides {
+            for r in &t.records {
+                let key = format!("strain:{}:{}", r.file.from_root, r.allocation.from_root);
+                if self.seen.insert(key, None).is_none() {
+                    if let Err(e) = super::trackside::read(r) {
+                        self.errors.push(e);
+                    }
                 }
             }
         }

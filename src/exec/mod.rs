@@ -29,6 +29,7 @@ pub mod inputs;
 pub mod progress;
 pub mod runner;
 pub mod stiffness;
+pub mod trackside;
 
 mod error;
 pub mod fields;

@@ -16,6 +16,7 @@ mod scenario;
 pub mod schema;
 mod spans;
 mod track;
+mod trackside;
 mod vehicle;
 
 pub use analysis::*;
@@ -24,6 +25,7 @@ pub use geometry::*;
 pub use scenario::*;
 pub use spans::FieldSpans;
 pub use track::*;
+pub use trackside::*;
 pub use vehicle::*;
 
 use crate::syntax::Span;
@@ -59,6 +61,8 @@ pub struct Module {
     pub effects: Vec<Effect>,
     /// `loop` blocks (closing the loop with measured data).
     pub loops: Vec<ClosedLoop>,
+    /// `trackside` blocks (strain-gauge arrays under passing trains).
+    pub tracksides: Vec<Trackside>,
 }
 
 impl Module {

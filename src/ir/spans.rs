@@ -118,6 +118,7 @@ span_of!(
     super::Db1993Case,
     super::Effect,
     super::ClosedLoop,
+    super::Trackside,
 );
 
 #[cfg(test)]

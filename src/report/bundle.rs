@@ -148,6 +148,22 @@ pub fn assemble(
                 all.sections.extend(secs);
                 all.data.extend(part.data);
             }
+            Unit::Trackside { t, stage } => {
+                let out = done.get(*stage).ok_or_else(|| {
+                    ExecError::at(
+                        t.span,
+                        "internal",
+                        format!("trackside `{}` has no output", t.name),
+                        "this is a bug in dvti's report assembly",
+                    )
+                })?;
+                let part = sections::trackside::part(t, out)?;
+                check_sections(t.span, &format!("trackside `{}`", t.name), &part.sections)?;
+                let mut secs = part.sections;
+                disambiguate(&mut secs, &all.sections, &t.name);
+                all.sections.extend(secs);
+                all.data.extend(part.data);
+            }
         }
         all.records(done, &ids);
     }

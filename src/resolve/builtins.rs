@@ -168,6 +168,13 @@ pub(crate) const BUILTINS: &[Builtin] = &[
         summary: "a measured wheel-load time series (CSV: t_s and one column per wheel in kN)",
     },
     Builtin {
+        name: "strain_record",
+        params: ir::strain_record_schema::BLOCK.fields,
+        variadic: false,
+        returns: Returns::Measurement,
+        summary: "a rail-foot strain record of one train passage and its channel allocation (CSV)",
+    },
+    Builtin {
         name: "grid",
         params: ir::grid_schema::BLOCK.fields,
         variadic: false,

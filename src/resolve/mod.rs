@@ -234,6 +234,7 @@ fn resolve_module(
                     "scenario" => out.scenarios.extend(typing::scenario(&mut cx, rec)),
                     "effect" => out.effects.extend(typing::effect(&mut cx, rec)),
                     "loop" => out.loops.extend(typing::closed_loop(&mut cx, rec, library)),
+                    "trackside" => out.tracksides.extend(typing::trackside(&mut cx, rec)),
                     _ => out.studies.extend(typing::study(&mut cx, rec)),
                 }
             }

@@ -20,4 +20,5 @@ mod static_stand_in;
 mod static_support;
 mod static_table17;
 mod study_tables;
+mod trackside;
 mod wagon_wiener;

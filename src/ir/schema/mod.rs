@@ -436,6 +436,8 @@ pub fn all() -> Vec<&'static BlockSpec> {
         &study_y_schema::BLOCK,
         &study_z_schema::BLOCK,
         &grid_schema::BLOCK,
+        &trackside_schema::BLOCK,
+        &strain_record_schema::BLOCK,
     ]
 }
 

@@ -5,7 +5,8 @@
 //! runs when the scenario asks for one of the [`ir::Report`]s that select it (an empty
 //! `reports` list asks for everything); entries selected by no report are always on and pick
 //! their parts from `reports` themselves (the simulation's statistics, ESD, distribution…).
-//! Studies ([`study`]) and loops ([`closed_loop`]) have one report each.
+//! Studies ([`study`]), loops ([`closed_loop`]) and trackside arrays ([`trackside`]) have one
+//! report each.
 //!
 //! Nothing here runs a solver: the stages computed every number; these functions lay them out.
 
@@ -17,6 +18,7 @@ pub mod simulation;
 pub mod stiffness;
 pub mod study;
 pub mod track_modes;
+pub mod trackside;
 pub mod vehicle_modes;
 pub mod wheel_load_export;
 

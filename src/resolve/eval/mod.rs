@@ -50,7 +50,17 @@ const MAX_CALL_DEPTH: usize = 128;
 
 /// The block kinds a file may declare at top level.
 pub(crate) const TOP_KINDS: &[&str] = &[
-    "rail", "pad", "sleeper", "track", "spectrum", "vehicle", "scenario", "study", "effect", "loop",
+    "rail",
+    "pad",
+    "sleeper",
+    "track",
+    "spectrum",
+    "vehicle",
+    "scenario",
+    "study",
+    "effect",
+    "loop",
+    "trackside",
 ];
 
 impl<'a> Evaluator<'a> {

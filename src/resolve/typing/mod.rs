@@ -14,6 +14,7 @@ mod schema_check;
 mod study;
 mod track;
 mod track_dynamics;
+mod trackside;
 mod values;
 mod vehicle;
 
@@ -22,6 +23,7 @@ pub(crate) use geometry::geometry;
 pub(crate) use scenario::scenario;
 pub(crate) use study::study;
 pub(crate) use track::{calibration, layer, printed, rail, sleeper, stiffness_source, track};
+pub(crate) use trackside::trackside;
 pub(crate) use vehicle::vehicle;
 
 pub(crate) use geometry::spectrum;
