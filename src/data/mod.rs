@@ -11,6 +11,7 @@
 //! - [`wagon`]: track-recording-wagon export (§2).
 //! - [`excitation`]: MBS excitation table writer and reader (§3).
 //! - [`strain`]: rail-foot strain records and their channel allocation (§4).
+//! - [`vibration`]: accelerometer records, under trains or an impulse hammer.
 
 pub mod benkelman;
 pub mod error;
@@ -18,6 +19,7 @@ pub mod excitation;
 pub mod source;
 pub mod strain;
 pub mod values;
+pub mod vibration;
 pub mod wagon;
 pub mod wheel_load;
 

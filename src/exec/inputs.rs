@@ -99,6 +99,18 @@ impl Inputs {
                     }
                 }
             }
+            for v in &t.vibration {
+                let key = format!("vibration:{}:{:?}", v.file.from_root, v.hammer);
+                if self.seen.insert(key, None).is_none() {
+                    let read = crate::data::vibration::read_vibration_record(
+                        &v.file.path,
+                        v.hammer.as_deref(),
+                    );
+                    if let Err(e) = read {
+                        self.errors.push(e.into());
+                    }
+                }
+            }
         }
     }
 

@@ -30,6 +30,7 @@ pub mod progress;
 pub mod runner;
 pub mod stiffness;
 pub mod trackside;
+pub mod vibration;
 
 mod error;
 pub mod fields;

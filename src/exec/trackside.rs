@@ -11,6 +11,7 @@
 use crate::data::strain::{allocate, read_allocation, read_strain_record, StrainMeasurement};
 use crate::diag::Diagnostic;
 use crate::exec::estimate::{Driver, Env, Estimate};
+use crate::exec::vibration::{analyse, VibrationOutput};
 use crate::exec::{ExecError, StageCtx};
 use crate::ir;
 use crate::plan::{Outputs, Stage, StageHasher, StageId};
@@ -91,6 +92,8 @@ pub struct TracksideOutput {
     pub by_location: Vec<PeakSummary>,
     /// The declared train's axle distances behind its first axle, m.
     pub declared_offsets_m: Option<Vec<f64>>,
+    /// One-third-octave levels of each vibration record, in declaration order.
+    pub vibration: Vec<VibrationOutput>,
 }
 
 /// The stage of one `trackside` block.
@@ -123,16 +126,15 @@ impl Stage<crate::exec::Exec> for TracksideStage {
     }
 
     fn files(&self) -> Vec<(String, String)> {
-        self.t
-            .records
-            .iter()
-            .flat_map(|r| {
-                [
-                    crate::plan::data_file(&r.file),
-                    crate::plan::data_file(&r.allocation),
-                ]
-            })
-            .collect()
+        let mut files: Vec<(String, String)> = Vec::new();
+        let all = self.t.records.iter().flat_map(|r| [&r.file, &r.allocation]);
+        for f in all.chain(self.t.vibration.iter().map(|v| &v.file)) {
+            let entry = crate::plan::data_file(f);
+            if !files.contains(&entry) {
+                files.push(entry);
+            }
+        }
+        files
     }
 
     fn run(&self, _: &Outputs<'_>, ctx: &mut StageCtx) -> Result<TracksideOutput, ExecError> {
@@ -144,11 +146,25 @@ impl Stage<crate::exec::Exec> for TracksideStage {
             .collect::<Result<Vec<_>, _>>()?;
         let kept: Vec<StrainAnalysis> = passages.iter().map(kept_peaks).collect();
         let stats_err = |e| ExecError::solver(self.t.span, "trackside statistics", e);
+        let (by_channel, by_location) = if kept.is_empty() {
+            (Vec::new(), Vec::new())
+        } else {
+            (
+                channel_statistics(&kept, None).map_err(stats_err)?,
+                location_statistics(&kept, None).map_err(stats_err)?,
+            )
+        };
+        let mut vibration = Vec::with_capacity(self.t.vibration.len());
+        for v in &self.t.vibration {
+            ctx.input(&v.file.written, &v.file.path);
+            vibration.push(analyse(v)?);
+        }
         Ok(TracksideOutput {
-            by_channel: channel_statistics(&kept, None).map_err(stats_err)?,
-            by_location: location_statistics(&kept, None).map_err(stats_err)?,
+            by_channel,
+            by_location,
             declared_offsets_m: self.t.vehicle.as_ref().map(axle_offsets),
             passages,
+            vibration,
         })
     }
 
@@ -159,7 +175,9 @@ impl Stage<crate::exec::Exec> for TracksideStage {
             .t
             .records
             .iter()
-            .filter_map(|r| std::fs::metadata(&r.file.path).ok())
+            .map(|r| &r.file)
+            .chain(self.t.vibration.iter().map(|v| &v.file))
+            .filter_map(|f| std::fs::metadata(&f.path).ok())
             .map(|m| m.len() as f64)
             .sum();
         Estimate {
@@ -168,7 +186,11 @@ impl Stage<crate::exec::Exec> for TracksideStage {
             peak_bytes: 6.0 * bytes,
             flops: 50.0 * bytes,
             driver: Driver {
-                what: format!("{} strain record(s)", self.t.records.len()),
+                what: format!(
+                    "{} strain and {} vibration record(s)",
+                    self.t.records.len(),
+                    self.t.vibration.len()
+                ),
                 span: self.t.span,
                 advice: "split the trains over several `trackside` blocks".into(),
             },

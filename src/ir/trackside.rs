@@ -19,11 +19,26 @@ crate::schema! {
 }
 
 crate::schema! {
+    /// Parameters of `vibration_record(…)`.
+    pub mod vibration_record_schema ["vibration_record"] "An accelerometer record (`t_s` plus one column per accelerometer in m/s², and for a hammer test the hammer's force in N): one-third-octave velocity levels from 8 Hz to 6.3 kHz as in the dissertation's §3.3.4." {
+        FILE = FieldSpec::text("file").example("\"data/hammer_a.csv\"").doc("the record (CSV)");
+        HAMMER = FieldSpec::text("hammer").example("\"force_n\"").optional("none: a train passage")
+            .doc("the hammer's force column (N): levels are then per unit force");
+        RESOLUTION = FieldSpec::quantity("resolution", Dim::FREQUENCY, Limit::Positive).example("1.25 Hz")
+            .default_num(1.25, "1.25 Hz").doc("FFT bin width (rectangular window, 50 % overlap, §3.3.4)")
+            .range(r(0.05, 50.0, "Hz", 1.0, "the 8 Hz band is 1.85 Hz wide: a finer bin than some Hz is needed"));
+    }
+}
+
+crate::schema! {
     /// Fields of `trackside` blocks.
     pub mod trackside_schema ["trackside"] "A trackside strain-gauge array under passing trains: axle peaks per channel and train, train speed and axle spacing from the peak times, mean/sd/CV of the peaks by location (Table 22), and each channel's health." {
         RECORDS = FieldSpec::other("records", "a `strain_record(…)` or a list of them, one per train")
             .example("[strain_record(\"passage_1.csv\", allocation = \"allocation.csv\")]")
-            .doc("the trains' records");
+            .optional("none (then `vibration` is needed)").doc("the trains' strain records");
+        VIBRATION = FieldSpec::other("vibration", "a `vibration_record(…)` or a list of them")
+            .example("[vibration_record(\"hammer_a.csv\", hammer = \"force_n\")]")
+            .optional("none").doc("accelerometer records (trains or hammer tests)");
         VEHICLE = FieldSpec::block("vehicle", "vehicle").example("locomotive_bobo").optional("none")
             .doc("the train, when known: its axle count is checked against the peaks found and its axle spacing compared with the measured one");
         AXLES = FieldSpec::count("axles", 1).example("4").optional("the vehicle's, else the most common peak count")
@@ -52,13 +67,29 @@ pub struct StrainRecordSource {
     pub span: Span,
 }
 
+/// One `vibration_record(…)`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct VibrationRecordSource {
+    /// The record.
+    pub file: DataFile,
+    /// The hammer's force column, for a hammer test.
+    pub hammer: Option<String>,
+    /// FFT bin width, Hz.
+    pub resolution: f64,
+    /// The call.
+    #[serde(skip)]
+    pub span: Span,
+}
+
 /// A `trackside` block.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Trackside {
     /// Block name.
     pub name: String,
-    /// One record per train, in declaration order.
+    /// One strain record per train, in declaration order.
     pub records: Vec<StrainRecordSource>,
+    /// Accelerometer records, in declaration order.
+    pub vibration: Vec<VibrationRecordSource>,
     /// The train, when declared.
     pub vehicle: Option<Vehicle>,
     /// Axles per train, when declared (else the vehicle's wheelsets, else found).

@@ -175,6 +175,13 @@ pub(crate) const BUILTINS: &[Builtin] = &[
         summary: "a rail-foot strain record of one train passage and its channel allocation (CSV)",
     },
     Builtin {
+        name: "vibration_record",
+        params: ir::vibration_record_schema::BLOCK.fields,
+        variadic: false,
+        returns: Returns::Measurement,
+        summary: "an accelerometer record of a train passage or a hammer test (CSV)",
+    },
+    Builtin {
         name: "grid",
         params: ir::grid_schema::BLOCK.fields,
         variadic: false,

@@ -21,4 +21,5 @@ mod static_support;
 mod static_table17;
 mod study_tables;
 mod trackside;
+mod trackside_vibration;
 mod wagon_wiener;

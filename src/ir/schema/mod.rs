@@ -438,6 +438,7 @@ pub fn all() -> Vec<&'static BlockSpec> {
         &grid_schema::BLOCK,
         &trackside_schema::BLOCK,
         &strain_record_schema::BLOCK,
+        &vibration_record_schema::BLOCK,
     ]
 }
 

@@ -1,10 +1,12 @@
 //! The report of a `trackside` block: the trains (speed, axles, reference channels), the
 //! measured against the declared axle spacing, each channel's health, the axle peaks per
 //! channel and train, the CV of the peaks by location (the dissertation's Table 22 layout),
-//! the peaks along the array and the raw traces of the worst channels.
+//! the peaks along the array and the raw traces of the worst channels; and the one-third-octave
+//! velocity levels of its accelerometer records.
 
 use super::{file_id, Part};
 use crate::exec::trackside::{Passage, TracksideOutput};
+use crate::exec::vibration::VibrationOutput;
 use crate::exec::ExecError;
 use crate::ir::Trackside;
 use crate::report::plot::{line_plot, Axis, LegendPosition, LinePlot, Series};
@@ -23,15 +25,51 @@ pub fn part(t: &Trackside, out: &TracksideOutput) -> Result<Part, ExecError> {
             "this is a bug in dvti's plotting",
         )
     };
-    let mut s = Section::new(format!("Trackside array `{}`", t.name))
-        .paragraph(summary(out))
-        .table(trains(&id, out));
-    if let Some(table) = spacing(&id, out) {
+    let mut s = Section::new(format!("Trackside array `{}`", t.name));
+    if !out.passages.is_empty() {
+        s = strain_tables(s, &id, out);
+        s = s.figure(Figure::new(
+            format!("{id}_peaks_along_array"),
+            "Axle-peak rail-foot stress along the array: every kept peak of every train \
+             (markers) and the mean by location (line).",
+            line_plot(&along_array(t, out)).map_err(plot_err)?,
+        ));
+    }
+    let with_traces = out
+        .passages
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| !p.traces.is_empty());
+    for (k, p) in with_traces.take(3) {
+        s = s.figure(Figure::new(
+            format!("{id}_traces_{}", k + 1),
+            format!(
+                "Raw strain of the channels left out of `{}` and of its first reference channel \
+                 (min/max per bucket, so the peaks are kept).",
+                p.file
+            ),
+            line_plot(&traces(p)).map_err(plot_err)?,
+        ));
+    }
+    for (k, v) in out.vibration.iter().enumerate() {
+        s = s.paragraph(vibration_summary(v)).table(bands(&id, k, v));
+    }
+    let data = serde_json::to_value(out).map_err(|e| ExecError::Io(e.to_string()))?;
+    Ok(Part {
+        sections: vec![s],
+        data: vec![(format!("{id}_trackside"), data)],
+        ..Part::default()
+    })
+}
+
+/// The strain record's tables: trains, axle spacing, health, peaks, pooled statistics.
+fn strain_tables(mut s: Section, id: &str, out: &TracksideOutput) -> Section {
+    s = s.paragraph(summary(out)).table(trains(id, out));
+    if let Some(table) = spacing(id, out) {
         s = s.table(table);
     }
-    s = s
-        .table(health(&id, out))
-        .table(peaks(&id, out))
+    s.table(health(id, out))
+        .table(peaks(id, out))
         .table(pooled(
             format!("{id}_cv_by_location"),
             "Axle-peak rail-foot stress by location over every train (Table 22 layout; channels \
@@ -44,36 +82,63 @@ pub fn part(t: &Trackside, out: &TracksideOutput) -> Result<Part, ExecError> {
             "Axle-peak rail-foot stress by channel over every train",
             "channel",
             &out.by_channel,
-        ));
-    s = s.figure(Figure::new(
-        format!("{id}_peaks_along_array"),
-        "Axle-peak rail-foot stress along the array: every kept peak of every train (markers) \
-         and the mean by location (line).",
-        line_plot(&along_array(t, out)).map_err(plot_err)?,
-    ));
-    for (k, p) in out
-        .passages
-        .iter()
-        .enumerate()
-        .filter(|(_, p)| !p.traces.is_empty())
-        .take(3)
-    {
-        s = s.figure(Figure::new(
-            format!("{id}_traces_{}", k + 1),
-            format!(
-                "Raw strain of the channels left out of `{}` and of its first reference channel \
-                 (min/max per bucket, so the peaks are kept).",
-                p.file
-            ),
-            line_plot(&traces(p)).map_err(plot_err)?,
-        ));
+        ))
+}
+
+/// How a vibration record was evaluated.
+fn vibration_summary(v: &VibrationOutput) -> String {
+    let how = if v.hammer {
+        "a hammer test: the velocity per unit hammer force (cross-spectrum over the force's \
+         auto-spectrum, divided by 2πf), band-averaged |H|², in dB re 5·10⁻⁸ m/s per kN"
+    } else {
+        "a train passage: the velocity (the acceleration integrated in the frequency domain \
+         above 5 Hz), its band mean square, in dB re 5·10⁻⁸ m/s"
+    };
+    format!(
+        "`{}` ({} Hz): {how}. FFT bins of {:.2} Hz, rectangular window, 50 % overlap, {} \
+         segment(s) averaged (dissertation §3.3.4, after DIN 45672-2).",
+        v.file,
+        crate::format::trimmed(v.sample_rate_hz, 1),
+        v.resolution_hz,
+        v.segments
+    )
+}
+
+/// One-third-octave levels: a row per band, a column per accelerometer.
+fn bands(id: &str, k: usize, v: &VibrationOutput) -> Table {
+    let unit = if v.hammer {
+        "dB re 5e-8 m/s/kN"
+    } else {
+        "dB re 5e-8 m/s"
+    };
+    let mut t = Table::new(
+        format!("{id}_third_octave_{}", k + 1),
+        format!("One-third-octave velocity levels, `{}`", v.file),
+    )
+    .column("band", Some("Hz"))
+    .column("lower edge", Some("Hz"))
+    .column("upper edge", Some("Hz"));
+    for c in &v.channels {
+        t = t.column(c.channel.clone(), Some(unit));
     }
-    let data = serde_json::to_value(out).map_err(|e| ExecError::Io(e.to_string()))?;
-    Ok(Part {
-        sections: vec![s],
-        data: vec![(format!("{id}_trackside"), data)],
-        ..Part::default()
-    })
+    let n = v.channels.first().map_or(0, |c| c.bands.len());
+    for b in 0..n {
+        let Some(first) = v.channels.first().and_then(|c| c.bands.get(b)) else {
+            continue;
+        };
+        let mut row = vec![
+            Cell::num(first.nominal_hz, 1),
+            Cell::num(first.lower_hz, 1),
+            Cell::num(first.upper_hz, 1),
+        ];
+        row.extend(v.channels.iter().map(|c| {
+            c.bands
+                .get(b)
+                .map_or(Cell::Empty, |x| Cell::num(x.level_db, 1))
+        }));
+        t = t.row(row);
+    }
+    t
 }
 
 /// One paragraph: trains, gauges, speeds, what was left out and how σ was formed.
