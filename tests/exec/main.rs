@@ -21,5 +21,6 @@ mod static_support;
 mod static_table17;
 mod study_tables;
 mod trackside;
+mod trackside_gen;
 mod trackside_vibration;
 mod wagon_wiener;
