@@ -470,35 +470,43 @@ fn parse_allocation_source(src: SourceText) -> Result<AllocationTable, DataError
     problems.finish(AllocationTable { file, channels })
 }
 
-/// Gauges of one rail are listed in the order of their positions (FORMATS.md §4: positions
-/// increase in the direction of travel), so a position that goes back is a typing error in the
-/// file, or a second array mixed in; the error is on the line that goes back.
+/// Seat numbers count along the track, so on one rail a gauge at a higher seat cannot lie at a
+/// smaller position than one at a lower seat (FORMATS.md §4: positions increase in the
+/// direction of travel): such a pair is a typing error in one of the two lines, reported on
+/// the later one. Lines without a seat, and the file's order, are not constrained.
 fn position_order(
     src: &SourceText,
     before: &[ChannelAllocation],
     a: &ChannelAllocation,
 ) -> Option<DataError> {
-    let prev = before.iter().rev().find(|p| p.rail == a.rail)?;
-    (a.position_m < prev.position_m).then(|| {
-        src.error(
-            DataErrorKind::NotIncreasing,
-            src.line_span(a.line),
-            format!(
-                "gauge `{}` at {} m lies before gauge `{}` at {} m (line {}) on the same rail",
-                shorten(&a.channel),
-                crate::format::trimmed(a.position_m, 3),
-                shorten(&prev.channel),
-                crate::format::trimmed(prev.position_m, 3),
-                prev.line
-            ),
-            "position goes back",
-            Some(
-                "list each rail's gauges in the order of their positions along the track, \
-                 which increase in the direction of travel"
-                    .into(),
-            ),
-        )
-    })
+    let seat = a.seat?;
+    let other = before.iter().find(|p| {
+        p.rail == a.rail
+            && p.seat.is_some_and(|s| {
+                (s < seat && p.position_m > a.position_m)
+                    || (s > seat && p.position_m < a.position_m)
+            })
+    })?;
+    Some(src.error(
+        DataErrorKind::NotIncreasing,
+        src.line_span(a.line),
+        format!(
+            "gauge `{}` at seat {seat} lies at {} m, but gauge `{}` at seat {} (line {}) lies at {} m \
+             on the same rail",
+            shorten(&a.channel),
+            crate::format::trimmed(a.position_m, 3),
+            shorten(&other.channel),
+            other.seat.unwrap_or_default(),
+            other.line,
+            crate::format::trimmed(other.position_m, 3),
+        ),
+        "position and seat disagree",
+        Some(
+            "positions increase with the seat number in the direction of travel: correct the \
+             position or the seat of one of the two lines"
+                .into(),
+        ),
+    ))
 }
 
 fn allocation_row(

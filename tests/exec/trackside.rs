@@ -232,14 +232,17 @@ fn allocation_and_sampling_problems_name_the_file_and_line() {
     let out = check(&path);
     assert!(out.contains("channel `CH7` has no allocation"), "{out}");
     assert!(out.contains("passage_1.csv:2:"), "{out}");
-    // A position that goes back.
-    let swapped = alloc.replace("CH4,3.900", "CH4,0.100");
+    // A position that goes back while the seat number goes up (seat 2i + 1 under CHi).
+    let mut seated = String::from("channel,position_m,kind,rail,seat\n");
+    for (i, l) in alloc.lines().skip(1).enumerate() {
+        writeln!(seated, "{l},{}", 2 * i + 1).unwrap();
+    }
+    let swapped = seated.replace("CH4,3.900", "CH4,0.100");
     std::fs::write(dir.path().join("allocation.csv"), &swapped).unwrap();
     let out = check(&path);
-    assert!(
-        out.contains("gauge `CH4` at 0.1 m lies before gauge `CH3` at 2.7 m"),
-        "{out}"
-    );
+    let want =
+        "gauge `CH4` at seat 7 lies at 0.1 m, but gauge `CH1` at seat 1 (line 2) lies at 0.3 m";
+    assert!(out.contains(want), "{out}");
     assert!(out.contains("allocation.csv:5:"), "{out}");
     // A gap in the time column.
     std::fs::write(dir.path().join("allocation.csv"), &alloc).unwrap();
