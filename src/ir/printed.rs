@@ -1,4 +1,5 @@
-//! The dissertation's printed Model 1 values (THESIS.md), as typed tables a scenario names.
+//! The dissertation's printed values (THESIS.md), as typed tables a scenario names: Model 1
+//! statistics per measured data set, simulation cases (Table 35) and study tables (Table 40).
 //!
 //! `stdlib/thesis.dvti` binds each data set's table by name (`let section4_inside =
 //! printed("section4_inside")`), and a measurement declares the one it is compared with:
@@ -151,6 +152,174 @@ pub const TABLE31: [(i64, [f64; 9]); 6] = [
     (20, [0.00, 0.00, -0.01, 0.00, 0.01, 0.00, 0.02, 0.00, 0.00]),
 ];
 
+/// One case of a printed simulation table (Table 35): the cell `row` × `column` of the DLF
+/// and CV, % (THESIS.md, "Dynamic results the project compares against").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PrintedCase {
+    /// Its name in `printed("…")`.
+    pub name: &'static str,
+    /// The table, e.g. `Table 35`.
+    pub table: &'static str,
+    /// What the table shows, as its caption says.
+    pub caption: &'static str,
+    /// The row of the case, e.g. `geometry + stiffness`.
+    pub row: &'static str,
+    /// The column of the case, e.g. `2012`.
+    pub column: &'static str,
+    /// The printed DLF, %.
+    pub dlf_percent: f64,
+    /// The printed CV of the wheel load, %.
+    pub cv_percent: f64,
+}
+
+const T35: &str = "Table 35";
+const T35_CAPTION: &str = "Model 4, section 4, 160 km/h";
+
+/// Every printed simulation case: Table 35's four cells (DLF and CV).
+pub const CASES: &[PrintedCase] = &[
+    PrintedCase {
+        name: "table35_2012_geometry_only",
+        table: T35,
+        caption: T35_CAPTION,
+        row: "geometry only",
+        column: "2012",
+        dlf_percent: 18.3,
+        cv_percent: 7.0,
+    },
+    PrintedCase {
+        name: "table35_2014_geometry_only",
+        table: T35,
+        caption: T35_CAPTION,
+        row: "geometry only",
+        column: "2014",
+        dlf_percent: 20.7,
+        cv_percent: 7.3,
+    },
+    PrintedCase {
+        name: "table35_2012",
+        table: T35,
+        caption: T35_CAPTION,
+        row: "geometry + stiffness",
+        column: "2012",
+        dlf_percent: 14.3,
+        cv_percent: 6.0,
+    },
+    PrintedCase {
+        name: "table35_2014",
+        table: T35,
+        caption: T35_CAPTION,
+        row: "geometry + stiffness",
+        column: "2014",
+        dlf_percent: 19.9,
+        cv_percent: 7.1,
+    },
+];
+
+/// One row of Table 40: (XYZ, V km/h, DLF % with Y and Z, with Z = 0, with Y = 0).
+pub type Table40Row = (&'static str, f64, f64, f64, f64);
+
+/// A study's printed table: Table 40's hybrid runs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PrintedStudy {
+    /// Its name in `printed("…")`.
+    pub name: &'static str,
+    /// The table, e.g. `Table 40`.
+    pub table: &'static str,
+    /// The rows by XYZ code.
+    pub rows: &'static [Table40Row],
+}
+
+impl PrintedStudy {
+    /// The printed row of run `code`.
+    pub fn row(&self, code: &str) -> Option<&'static Table40Row> {
+        self.rows.iter().find(|r| r.0 == code)
+    }
+}
+
+/// Every printed study table: Table 40 (hybrid runs, DLF %).
+pub const STUDIES: &[PrintedStudy] = &[PrintedStudy {
+    name: "table40",
+    table: "Table 40",
+    rows: &[
+        ("611", 300.0, 11.1, 11.4, 8.6),
+        ("522", 250.0, 25.2, 24.6, 6.3),
+        ("333", 160.0, 19.5, 19.3, 5.0),
+        ("244", 120.0, 74.6, 75.5, 7.0),
+        ("154", 80.0, 76.7, 77.2, 13.6),
+    ],
+}];
+
+/// Any printed values `printed("…")` names: a measured data set's, a simulation case's or a
+/// study's.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Printed {
+    /// Model 1 values of a measured data set (`benkelman(…, reference = …)`).
+    Set(&'static PrintedSet),
+    /// One simulation case (`scenario { reference = … }`).
+    Case(&'static PrintedCase),
+    /// A study's table (`study { reference = … }`).
+    Study(&'static PrintedStudy),
+}
+
+impl Printed {
+    /// What kind of values these are, in words, for diagnostics.
+    pub fn describe(&self) -> &'static str {
+        match self {
+            Printed::Set(_) => "a measured data set's printed values (for `benkelman(…)`)",
+            Printed::Case(_) => "a printed simulation case (for a `scenario`)",
+            Printed::Study(_) => "a printed study table (for a `study`)",
+        }
+    }
+}
+
+/// The printed values called `name`, of any kind.
+pub fn lookup(name: &str) -> Option<Printed> {
+    set(name)
+        .map(Printed::Set)
+        .or_else(|| CASES.iter().find(|c| c.name == name).map(Printed::Case))
+        .or_else(|| STUDIES.iter().find(|s| s.name == name).map(Printed::Study))
+}
+
+/// Every name `printed("…")` accepts, in declaration order.
+pub fn names() -> impl Iterator<Item = &'static str> + Clone {
+    SETS.iter()
+        .map(|s| s.name)
+        .chain(CASES.iter().map(|c| c.name))
+        .chain(STUDIES.iter().map(|s| s.name))
+}
+
+/// A scenario's declared comparison: `reference = thesis.table35_2012`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CaseReference {
+    /// The printed case.
+    pub case: &'static PrintedCase,
+    /// Where `reference = …` is written.
+    pub span: Span,
+}
+
+impl Serialize for CaseReference {
+    /// As the case's name: the values are fixed by it.
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.case.name)
+    }
+}
+
+/// A study's declared comparison: `reference = thesis.table40`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StudyReference {
+    /// The printed table.
+    pub study: &'static PrintedStudy,
+    /// Where `reference = …` is written.
+    pub span: Span,
+}
+
+impl Serialize for StudyReference {
+    /// As the table's name: the values are fixed by it.
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.study.name)
+    }
+}
+
 /// The printed set called `name`.
 pub fn set(name: &str) -> Option<&'static PrintedSet> {
     SETS.iter().find(|s| s.name == name)
@@ -190,6 +359,13 @@ mod tests {
             assert!(doc.contains(&format!("`{}`", s.name)), "{doc}");
             assert_eq!(set(s.name), Some(s));
         }
+        for name in CASES.iter().map(|c| c.name).chain(STUDIES.iter().map(|s| s.name)) {
+            let binding = format!("let {name} = printed(\"{name}\")");
+            assert!(stdlib.contains(&binding), "thesis.dvti lacks `{binding}`");
+            assert!(doc.contains(&format!("`{name}`")), "{doc}");
+        }
+        let all: std::collections::BTreeSet<_> = names().collect();
+        assert_eq!(all.len(), names().count(), "printed names are distinct");
         assert_eq!(SETS.iter().filter(|s| s.calibration_case).count(), 1);
     }
 

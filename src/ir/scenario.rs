@@ -224,6 +224,9 @@ crate::schema! {
         WHEEL_DEFECTS = FieldSpec::other("wheel_defects", "list of `flat(…)`")
             .example("[flat(wheel = \"ws1.right\", depth = 0.6 mm)]").optional("none")
             .doc("wheel flats rolling with their wheels");
+        REFERENCE = FieldSpec::other("reference", "a printed simulation case (`printed(…)`, named in stdlib/thesis.dvti)")
+            .example("thesis.table35_2012").optional("no comparison")
+            .doc("the dissertation's printed case this run reproduces, shown beside its DLF and CV in the report's summary");
     }
 }
 
@@ -248,6 +251,9 @@ crate::schema! {
         RUNS = FieldSpec::other("runs", "list of `\"XYZ\"` codes and `grid(…)`").example("[\"611\", \"522\"]")
             .doc("the runs, duplicates dropped");
         REPORTS = scenario_schema::REPORTS.doc("requested study outputs");
+        REFERENCE = FieldSpec::other("reference", "a printed study table (`printed(…)`, named in stdlib/thesis.dvti)")
+            .example("thesis.table40").optional("no comparison")
+            .doc("the dissertation's printed table the runs are shown beside (Table 40)");
     }
 }
 
@@ -336,6 +342,10 @@ pub struct Scenario {
     pub analyses: Vec<Analysis>,
     /// Wheel defects (`wheel_defects = [flat(…)]`), rolling with their wheels.
     pub wheel_defects: Vec<WheelFlat>,
+    /// The printed case the run is compared with (report only). Serialised only when written,
+    /// so the stage keys of a scenario without one are those it always had.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reference: Option<super::printed::CaseReference>,
     /// The declaration.
     #[serde(skip)]
     pub span: Span,
@@ -439,6 +449,9 @@ pub struct Study {
     pub runs: Vec<StudyRun>,
     /// Requested study outputs.
     pub reports: Vec<Report>,
+    /// The printed table the runs are compared with (report only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reference: Option<super::printed::StudyReference>,
     /// The declaration.
     #[serde(skip)]
     pub span: Span,

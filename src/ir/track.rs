@@ -294,9 +294,9 @@ crate::schema! {
 
 crate::schema! {
     /// Arguments of `printed(…)`.
-    pub mod printed_schema ["printed"] "The dissertation's printed values of one data set (stdlib/thesis.dvti names them)." {
+    pub mod printed_schema ["printed"] "The dissertation's printed values of one data set, simulation case or study table (stdlib/thesis.dvti names them)." {
         SET = FieldSpec::text("set").example("\"section4_inside\"")
-            .doc("the data set: `section3_field_side`, `section3_inside`, `section4_field_side` or `section4_inside`");
+            .doc("measured data sets `section3_field_side`, `section3_inside`, `section4_field_side`, `section4_inside` (for `benkelman(…)`); Table 35 cases `table35_2012`, `table35_2014`, `table35_2012_geometry_only`, `table35_2014_geometry_only` (for a scenario); `table40` (for a study)");
     }
 }
 

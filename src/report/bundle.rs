@@ -2,18 +2,22 @@
 //! assemble the [`Bundle`] from the outputs: a pure function of the graph's outputs
 //! ([`assemble`]). The caller writes it with [`crate::report::write_bundle`].
 //!
-//! Each declaration (scenario, study, loop) reports on the stages it uses, in its own order;
-//! a stage shared by several declarations is reported by each, as if each had run it, and
-//! its inputs, seeds, settings and warnings are counted once per declaration in the same
-//! order (the manifest keeps one of each).
+//! The bundle opens with a summary ([`sections::summary`]): what was run, the headline
+//! results beside the dissertation's printed values, then the warnings and the declared
+//! stand-ins. Each declaration (scenario, study, loop) then reports on the stages it uses, in
+//! its own order; a stage shared by several scenarios (the same track's modes, the same
+//! geometry) is reported once, by the first, and the others refer to it. Its inputs, seeds,
+//! settings and warnings are counted once per declaration in the same order (the manifest
+//! keeps one of each).
 
+use super::sections::summary::Ran;
 use super::sections::{self, Part, ScenarioView};
 use crate::diag::Diagnostic;
 use crate::exec::{build_graph, Done, ExecError, FileGraph, StageCtx, Unit};
 use crate::ir;
 use crate::plan::StageId;
 use crate::report::{Bundle, Manifest, Section};
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 
 /// A built bundle and the warnings of its stages (also listed in the bundle's "Warnings"
 /// section), for the CLI to print with their spans.
@@ -79,6 +83,9 @@ struct Gathered {
     data: Vec<(String, serde_json::Value)>,
     exports: Vec<(String, String)>,
     ctx: StageCtx,
+    /// The stages already reported: the sections' titles, the scenario that reported them and
+    /// the index of the first of them in `sections`.
+    reported: BTreeMap<StageId, (Vec<String>, String, usize)>,
 }
 
 impl Gathered {
@@ -102,6 +109,9 @@ pub fn assemble(
     let canonical =
         crate::syntax::format_source(source_text).unwrap_or_else(|_| source_text.to_string());
     let mut all = Gathered::default();
+    let mut ran = Vec::new();
+    let mut studies = Vec::new();
+    let mut loops = 0;
     for u in &g.units {
         let ids = g.ids(u);
         match u {
@@ -113,8 +123,14 @@ pub fn assemble(
                 };
                 let parts = sections::scenario(&view)?;
                 scenario_unit(&mut all, g, scenario, &ids, parts)?;
+                let result = match stages.simulate {
+                    Some(h) => done.get(h),
+                    None => None,
+                };
+                ran.push(Ran { scenario, result });
             }
             Unit::Study { study, runs } => {
+                studies.push(*study);
                 let summary = sections::study::sections(study, runs, done)?;
                 check_sections(
                     study.span,
@@ -133,6 +149,7 @@ pub fn assemble(
                 all.data.extend(summary.data);
             }
             Unit::Loop { l, stage } => {
+                loops += 1;
                 let out = done.get(*stage).ok_or_else(|| {
                     ExecError::at(
                         l.span,
@@ -152,7 +169,42 @@ pub fn assemble(
         all.records(done, &ids);
     }
     let manifest = manifest(Manifest::new(g.name.clone(), canonical), &all)?;
-    finish(module, g, done, manifest, all)
+    let mut summary = sections::summary::section(&ran, &studies, loops);
+    move_headlines(&mut summary, &mut all.sections);
+    let stand_ins = sections::summary::stand_ins(&ran, &studies);
+    let mut head = vec![summary];
+    if !stand_ins.is_empty() {
+        let mut s = Section::new("Declared stand-ins");
+        for p in stand_ins {
+            s = s.paragraph(p);
+        }
+        head.push(s);
+    }
+    finish(module, g, done, manifest, all, head)
+}
+
+/// Moves every headline table ([`crate::report::Table::headline`]) of `sections` into the
+/// summary, leaving a pointer where it was: each table is shown once, first.
+fn move_headlines(summary: &mut Section, sections: &mut [Section]) {
+    for s in sections.iter_mut() {
+        let (moved, kept): (Vec<_>, Vec<_>) =
+            std::mem::take(&mut s.tables).into_iter().partition(|t| t.headline);
+        s.tables = kept;
+        if !moved.is_empty() {
+            let ids: Vec<String> = moved.iter().map(|t| format!("`{}`", t.id)).collect();
+            s.paragraphs.push(format!(
+                "Table{} {} of this section {} in the summary at the top.",
+                if ids.len() == 1 { "" } else { "s" },
+                ids.join(", "),
+                if ids.len() == 1 { "is" } else { "are" }
+            ));
+            let from = s.title.clone();
+            for mut t in moved {
+                t.caption = format!("{} (from “{from}”)", t.caption.trim_end());
+                summary.tables.push(t);
+            }
+        }
+    }
 }
 
 /// A scenario's head section and its parts, each checked at the stage it reports on.
@@ -168,15 +220,33 @@ fn scenario_unit(
         .filter_map(|&i| g.graph.info(i))
         .map(|s| format!("{} `{}`", s.tag, crate::plan::short(&s.hash)))
         .collect();
-    all.sections.push(
-        Section::new(format!("Scenario `{}`", sc.name)).paragraph(format!(
-            "Stage graph ({} stages): {}.",
-            ids.len(),
-            listed.join(", ")
-        )),
-    );
-    let mut secs = Vec::new();
-    for (id, part) in parts {
+    let mut head = Section::new(format!("Scenario `{}`", sc.name)).detail(format!(
+        "Stage graph ({} stages): {}.",
+        ids.len(),
+        listed.join(", ")
+    ));
+    let mut secs: Vec<Section> = Vec::new();
+    for (id, mut part) in parts {
+        if let Some((titles, first, at)) = all.reported.get(&id) {
+            // The same stage (hash) as an earlier scenario's: its sections are that one's.
+            let titles: Vec<String> = titles.iter().map(|t| format!("“{t}”")).collect();
+            head = head.paragraph(format!(
+                "Shared with scenario `{first}` (the same stage): see {} above.",
+                titles.join(", ")
+            ));
+            if let Some(s) = all.sections.get_mut(*at) {
+                s.paragraphs.push(format!(
+                    "Also used by scenario `{}` (the same stage, reported once).",
+                    sc.name
+                ));
+            }
+            part.sections.clear();
+        } else if !part.sections.is_empty() {
+            let titles = part.sections.iter().map(|s| s.title.clone()).collect();
+            // The head section comes first, then the parts' sections in order.
+            let at = all.sections.len() + 1 + secs.len();
+            all.reported.insert(id, (titles, sc.name.clone(), at));
+        }
         if let Some(info) = g.graph.info(id) {
             check_sections(
                 info.span,
@@ -189,6 +259,7 @@ fn scenario_unit(
         all.exports.extend(part.exports);
     }
     disambiguate(&mut secs, &all.sections, &sc.name);
+    all.sections.push(head);
     all.sections.extend(secs);
     Ok(())
 }
@@ -212,20 +283,22 @@ fn manifest(mut manifest: Manifest, all: &Gathered) -> Result<Manifest, ExecErro
     Ok(manifest)
 }
 
-/// The bundle: warnings first, the declarations' sections, data (each name once), exports,
-/// the IR and the stages' wall times.
+/// The bundle: the summary, the warnings, the declared stand-ins, the declarations'
+/// sections, data (each name once), exports, the IR and the stages' wall times.
 fn finish(
     module: &ir::Module,
     g: &FileGraph<'_>,
     done: &Done,
     manifest: Manifest,
     mut all: Gathered,
+    mut head: Vec<Section>,
 ) -> Result<Built, ExecError> {
     let mut bundle = Bundle::new(format!("dvti report: {}", g.name), manifest);
     let warnings = std::mem::take(&mut all.ctx.warnings);
     if !warnings.is_empty() {
-        bundle.sections.push(warnings_section(&warnings));
+        head.insert(1.min(head.len()), warnings_section(&warnings));
     }
+    bundle.sections.extend(head);
     bundle.sections.extend(all.sections);
     let mut names = BTreeSet::new();
     for (n, v) in all.data {
@@ -249,8 +322,8 @@ fn finish(
     Ok(Built { bundle, warnings })
 }
 
-/// The "Warnings" section: one paragraph per warning (message and help), first in the
-/// report so that nobody reads the tables without them.
+/// The "Warnings" section: one paragraph per warning (message and help), right after the
+/// summary so that nobody reads the tables without them.
 fn warnings_section(warnings: &[Diagnostic]) -> Section {
     let mut s = Section::new("Warnings").paragraph(format!(
         "The run adjusted {} declared value{} (also printed by `dvti run`):",

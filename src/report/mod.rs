@@ -8,9 +8,12 @@
 //! [`Manifest`] and [`Timing`]) and hands it to [`write_bundle`], which writes
 //!
 //! ```text
-//! <out>/report.md        headings, paragraphs, pipe tables, links to figures/
-//! <out>/report.html      the same, self-contained: inline style and inline SVG
+//! <out>/report.md        the summary first, then headings, paragraphs, pipe tables (long
+//!                        ones as excerpts), links to figures/
+//! <out>/report.html      the same, self-contained: inline style and inline SVG, contents,
+//!                        anchors, collapsed details, a print stylesheet
 //! <out>/tables/<id>.csv  every table, header `name [unit]`
+//! <out>/tables.xlsx      every table again, a sheet each, numbers as numbers
 //! <out>/figures/<id>.svg every figure
 //! <out>/data/<name>.json machine-readable results, sorted keys
 //! <out>/manifest.json    scenario text + sha256, input sha256s, version, commit, seeds, settings
@@ -25,6 +28,7 @@
 
 pub mod bundle;
 pub mod escape;
+mod html;
 /// Deterministic number formatting, shared with the data readers and exec's messages.
 pub use crate::format;
 pub mod manifest;
@@ -35,6 +39,7 @@ pub mod render;
 pub mod sections;
 mod swap;
 pub mod write;
+pub mod xlsx;
 
 use std::path::PathBuf;
 

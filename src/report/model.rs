@@ -38,6 +38,10 @@ pub struct Section {
     pub tables: Vec<Table>,
     /// Figures, each also written as `figures/<id>.svg` and inlined in the HTML.
     pub figures: Vec<Figure>,
+    /// Paragraphs of provenance (stage hashes, …), after everything else and collapsed in the
+    /// HTML.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub details: Vec<String>,
 }
 
 impl Section {
@@ -52,6 +56,12 @@ impl Section {
     /// Adds a paragraph.
     pub fn paragraph(mut self, text: impl Into<String>) -> Self {
         self.paragraphs.push(text.into());
+        self
+    }
+
+    /// Adds a paragraph of provenance ([`Section::details`]).
+    pub fn detail(mut self, text: impl Into<String>) -> Self {
+        self.details.push(text.into());
         self
     }
 
@@ -158,6 +168,10 @@ pub struct Table {
     pub columns: Vec<Column>,
     /// Rows, one cell per column.
     pub rows: Vec<Vec<Cell>>,
+    /// A headline result (e.g. a comparison with the dissertation's printed values): the
+    /// bundle shows it in its summary, at the top.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub headline: bool,
 }
 
 impl Table {
@@ -168,7 +182,14 @@ impl Table {
             caption: caption.into(),
             columns: Vec::new(),
             rows: Vec::new(),
+            headline: false,
         }
+    }
+
+    /// Marks the table as a headline result ([`Table::headline`]).
+    pub fn headline(mut self) -> Self {
+        self.headline = true;
+        self
     }
 
     /// Adds a column with an optional unit.

@@ -5,14 +5,111 @@ use serde_json::Value;
 use crate::diag::text::escape_text;
 
 use super::escape::{html_text, md_text, MdContext};
-use super::model::{Bundle, Cell, Figure, Table};
+use super::model::{Bundle, Cell, Table};
 use super::ReportError;
 
-/// `report.md`: headings, paragraphs, pipe tables (numbers right-aligned) and image links to
-/// `figures/<id>.svg`, then a provenance footer. Every text is escaped ([`md_text`]).
-pub fn markdown(bundle: &Bundle) -> String {
+/// Tables longer than this are summarised in the reports (an excerpt, the columns' ranges);
+/// the full table is in `tables/<id>.csv` and `tables.xlsx` (and collapsed in the HTML).
+pub const LONG_TABLE: usize = 20;
+/// Rows of a long table's excerpt: the first ones, then the last ones.
+const EXCERPT_HEAD: usize = 5;
+const EXCERPT_TAIL: usize = 2;
+
+/// The rows a report shows of `t`: all of a short table; the first and last rows of a long
+/// one, with `None` standing for the rows left out.
+pub fn shown_rows(t: &Table) -> Vec<Option<&[Cell]>> {
+    let n = t.rows.len();
+    if n <= LONG_TABLE {
+        return t.rows.iter().map(|r| Some(r.as_slice())).collect();
+    }
+    let mut out: Vec<Option<&[Cell]>> = t.rows[..EXCERPT_HEAD]
+        .iter()
+        .map(|r| Some(r.as_slice()))
+        .collect();
+    out.push(None);
+    out.extend(t.rows[n - EXCERPT_TAIL..].iter().map(|r| Some(r.as_slice())));
+    out
+}
+
+/// What a long table's excerpt leaves out, in words: the row count, each number column's
+/// range (at the table's rounding), and where the full table is. `None` for a short table.
+pub fn excerpt_note(t: &Table) -> Option<String> {
+    let n = t.rows.len();
+    if n <= LONG_TABLE {
+        return None;
+    }
+    let mut ranges = Vec::new();
+    for (j, c) in t.columns.iter().enumerate() {
+        let mut lo: Option<&Cell> = None;
+        let mut hi: Option<&Cell> = None;
+        let value = |c: &Cell| match c {
+            Cell::Number { value, .. } => Some(*value),
+            _ => None,
+        };
+        for cell in t.rows.iter().filter_map(|r| r.get(j)) {
+            let Some(v) = value(cell) else { continue };
+            if lo.and_then(value).is_none_or(|l| v < l) {
+                lo = Some(cell);
+            }
+            if hi.and_then(value).is_none_or(|h| v > h) {
+                hi = Some(cell);
+            }
+        }
+        if let (Some(lo), Some(hi)) = (lo, hi) {
+            ranges.push(format!("{} {} … {}", c.heading(), lo.render(), hi.render()));
+        }
+    }
+    let ranges = if ranges.is_empty() {
+        String::new()
+    } else {
+        format!(" Ranges: {}.", ranges.join("; "))
+    };
+    Some(format!(
+        "{n} rows; shown: the first {EXCERPT_HEAD} and the last {EXCERPT_TAIL}.{ranges} The \
+         full table: `tables/{}.csv`, sheet `{}` of `tables.xlsx`.",
+        t.id,
+        super::xlsx::sheet_name(&t.id)
+    ))
+}
+
+fn markdown_table(out: &mut String, t: &Table) {
     let line = |s: &str| md_text(s.trim(), MdContext::Line);
     let cell = |s: &str| md_text(s, MdContext::Cell);
+    out.push_str(&format!(
+        "\n**Table {}.** {}\n\n",
+        line(&t.id),
+        line(&t.caption)
+    ));
+    let headings: Vec<String> = t.columns.iter().map(|c| cell(&c.heading())).collect();
+    out.push_str(&format!("| {} |\n", headings.join(" | ")));
+    let aligns: Vec<&str> = (0..t.columns.len())
+        .map(|j| {
+            if t.rows.iter().any(|r| r.get(j).is_some_and(Cell::is_number)) {
+                "---:"
+            } else {
+                "---"
+            }
+        })
+        .collect();
+    out.push_str(&format!("|{}|\n", aligns.join("|")));
+    for row in shown_rows(t) {
+        let cells: Vec<String> = match row {
+            Some(row) => row.iter().map(|c| cell(&c.render())).collect(),
+            None => vec!["…".to_owned(); t.columns.len()],
+        };
+        out.push_str(&format!("| {} |\n", cells.join(" | ")));
+    }
+    match excerpt_note(t) {
+        Some(note) => out.push_str(&format!("\n{}\n", md_text(&note, MdContext::Block))),
+        None => out.push_str(&format!("\nCSV: `tables/{}.csv`\n", t.id)),
+    }
+}
+
+/// `report.md`: headings, paragraphs, pipe tables (numbers right-aligned; a long table as an
+/// excerpt with its ranges, see [`LONG_TABLE`]) and image links to `figures/<id>.svg`, then a
+/// provenance footer. Every text is escaped ([`md_text`]).
+pub fn markdown(bundle: &Bundle) -> String {
+    let line = |s: &str| md_text(s.trim(), MdContext::Line);
     let mut out = format!("# {}\n", line(&bundle.title));
     for section in &bundle.sections {
         out.push_str(&format!("\n## {}\n", line(&section.title)));
@@ -20,28 +117,7 @@ pub fn markdown(bundle: &Bundle) -> String {
             out.push_str(&format!("\n{}\n", md_text(p.trim(), MdContext::Block)));
         }
         for t in &section.tables {
-            out.push_str(&format!(
-                "\n**Table {}.** {}\n\n",
-                line(&t.id),
-                line(&t.caption)
-            ));
-            let headings: Vec<String> = t.columns.iter().map(|c| cell(&c.heading())).collect();
-            out.push_str(&format!("| {} |\n", headings.join(" | ")));
-            let aligns: Vec<&str> = (0..t.columns.len())
-                .map(|j| {
-                    if t.rows.iter().any(|r| r.get(j).is_some_and(Cell::is_number)) {
-                        "---:"
-                    } else {
-                        "---"
-                    }
-                })
-                .collect();
-            out.push_str(&format!("|{}|\n", aligns.join("|")));
-            for row in &t.rows {
-                let cells: Vec<String> = row.iter().map(|c| cell(&c.render())).collect();
-                out.push_str(&format!("| {} |\n", cells.join(" | ")));
-            }
-            out.push_str(&format!("\nCSV: `tables/{}.csv`\n", t.id));
+            markdown_table(&mut out, t);
         }
         for f in &section.figures {
             out.push_str(&format!(
@@ -51,6 +127,9 @@ pub fn markdown(bundle: &Bundle) -> String {
                 line(&f.id),
                 line(&f.caption)
             ));
+        }
+        for p in &section.details {
+            out.push_str(&format!("\n{}\n", md_text(p.trim(), MdContext::Block)));
         }
     }
     let m = &bundle.manifest;
@@ -73,84 +152,11 @@ pub fn html_escape(s: &str) -> String {
     html_text(s)
 }
 
-const STYLE: &str = "body{font-family:sans-serif;max-width:60rem;margin:2rem auto;padding:0 1rem;\
-color:#222;line-height:1.45}\
-table{border-collapse:collapse;margin:1rem 0}\
-caption{caption-side:top;text-align:left;font-weight:bold;padding-bottom:.3rem}\
-th,td{border:1px solid #bbb;padding:.2rem .5rem}th{background:#eee}\
-td.n{text-align:right;font-variant-numeric:tabular-nums}\
-figure{margin:1.5rem 0}figure svg{max-width:100%;height:auto}\
-figcaption{font-style:italic}footer{margin-top:2rem;font-size:.85rem;color:#555}\
-code{font-size:.9em}";
-
-fn html_table(t: &Table) -> String {
-    let mut out = format!(
-        "<table id=\"table-{}\">\n<caption>Table {}. {}</caption>\n<thead><tr>",
-        html_escape(&t.id),
-        html_escape(&t.id),
-        html_escape(t.caption.trim())
-    );
-    for c in &t.columns {
-        out.push_str(&format!("<th>{}</th>", html_escape(&c.heading())));
-    }
-    out.push_str("</tr></thead>\n<tbody>\n");
-    for row in &t.rows {
-        out.push_str("<tr>");
-        for c in row {
-            let class = if c.is_number() { " class=\"n\"" } else { "" };
-            out.push_str(&format!("<td{class}>{}</td>", html_escape(&c.render())));
-        }
-        out.push_str("</tr>\n");
-    }
-    out.push_str("</tbody>\n</table>\n");
-    out
-}
-
-fn html_figure(f: &Figure) -> Result<String, ReportError> {
-    f.validate_svg()?;
-    Ok(format!(
-        "<figure id=\"figure-{}\">\n{}\n<figcaption>Figure {}. {}</figcaption>\n</figure>\n",
-        html_escape(&f.id),
-        f.svg_element().trim_end(),
-        html_escape(&f.id),
-        html_escape(f.caption.trim())
-    ))
-}
-
-/// `report.html`: one self-contained page (inline style, inline SVG, no external resource).
+/// `report.html`: one self-contained page (inline style, inline SVG, no external resource)
+/// with a table of contents, an anchor per section, table and figure, long tables collapsed
+/// behind their excerpt, and a print stylesheet (see [`super::html`]).
 pub fn html(bundle: &Bundle) -> Result<String, ReportError> {
-    let title = html_escape(bundle.title.trim());
-    let mut out = format!(
-        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
-         <title>{title}</title>\n<style>{STYLE}</style>\n</head>\n<body>\n<h1>{title}</h1>\n"
-    );
-    for s in &bundle.sections {
-        out.push_str(&format!(
-            "<section>\n<h2>{}</h2>\n",
-            html_escape(s.title.trim())
-        ));
-        for p in &s.paragraphs {
-            out.push_str(&format!("<p>{}</p>\n", html_escape(p.trim())));
-        }
-        for t in &s.tables {
-            out.push_str(&html_table(t));
-        }
-        for f in &s.figures {
-            out.push_str(&html_figure(f)?);
-        }
-        out.push_str("</section>\n");
-    }
-    let m = &bundle.manifest;
-    out.push_str(&format!(
-        "<footer>Scenario <code>{}</code> (sha256 <code>{}</code>), dvti {} (commit \
-         <code>{}</code>). Inputs and settings: <code>manifest.json</code>.</footer>\n\
-         </body>\n</html>\n",
-        html_escape(&m.scenario.name),
-        html_escape(&m.scenario.sha256),
-        html_escape(&m.dvti_version),
-        html_escape(&m.git_commit)
-    ));
-    Ok(out)
+    super::html::page(bundle)
 }
 
 /// `tables/<id>.csv`: a header row of `name [unit]`, then the rows as rendered, `\n` line ends.

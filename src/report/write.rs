@@ -33,30 +33,32 @@ use super::swap;
 use super::ReportError;
 
 /// Renders the bundle's files one by one, relative to its folder, handing each to `sink` as
-/// soon as it is rendered: the marker, tables, data, exports, figures (each checked as it
-/// comes), `report.md`, `report.html`, `manifest.json` (listing every file before it) and
-/// `timing.json`. A bad figure thus fails part-way through.
-pub fn for_each_file(
+/// soon as it is rendered: the marker, tables (CSV, then `tables.xlsx`), data, exports,
+/// figures (each checked as it comes), `report.md`, `report.html`, `manifest.json` (listing
+/// every file before it) and `timing.json`. A bad figure thus fails part-way through.
+pub fn for_each_output(
     bundle: &Bundle,
-    mut sink: impl FnMut(&Path, &str) -> Result<(), ReportError>,
+    mut sink: impl FnMut(&Path, &[u8]) -> Result<(), ReportError>,
 ) -> Result<(), ReportError> {
     bundle.validate()?;
     let mut outputs = Vec::new();
-    let mut emit = |rel: PathBuf, text: &str| -> Result<(), ReportError> {
+    let mut emit_bytes = |rel: PathBuf, bytes: &[u8]| -> Result<(), ReportError> {
         outputs.push(OutputFile {
             path: slash_path(&rel),
-            sha256: sha256_hex(text.as_bytes()),
-            bytes: text.len() as u64,
+            sha256: sha256_hex(bytes),
+            bytes: bytes.len() as u64,
         });
-        sink(&rel, text)
+        sink(&rel, bytes)
     };
-    emit(PathBuf::from(MARKER), MARKER_TEXT)?;
+    emit_bytes(PathBuf::from(MARKER), MARKER_TEXT.as_bytes())?;
     for s in &bundle.sections {
         for t in &s.tables {
             let rel = Path::new("tables").join(format!("{}.csv", t.id));
-            emit(rel, &render::table_csv(t)?)?;
+            emit_bytes(rel, render::table_csv(t)?.as_bytes())?;
         }
     }
+    emit_bytes(PathBuf::from(XLSX), &super::xlsx::workbook(bundle)?)?;
+    let mut emit = |rel: PathBuf, text: &str| emit_bytes(rel, text.as_bytes());
     for (name, value) in &bundle.data {
         let rel = Path::new("data").join(format!("{name}.json"));
         emit(rel, &render::pretty_json(&format!("data {name}"), value)?)?;
@@ -79,12 +81,32 @@ pub fn for_each_file(
     manifest.outputs = outputs;
     sink(
         Path::new(MANIFEST),
-        &render::pretty_json("manifest", &manifest)?,
+        render::pretty_json("manifest", &manifest)?.as_bytes(),
     )?;
     sink(
         Path::new(TIMING),
-        &render::pretty_json("timing", &bundle.timing)?,
+        render::pretty_json("timing", &bundle.timing)?.as_bytes(),
     )
+}
+
+/// The workbook of every table, `tables.xlsx` ([`super::xlsx`]).
+pub const XLSX: &str = "tables.xlsx";
+
+/// [`for_each_output`] for the text files only (every file but `tables.xlsx`), as text.
+pub fn for_each_file(
+    bundle: &Bundle,
+    mut sink: impl FnMut(&Path, &str) -> Result<(), ReportError>,
+) -> Result<(), ReportError> {
+    for_each_output(bundle, |rel, bytes| {
+        if rel == Path::new(XLSX) {
+            return Ok(());
+        }
+        let text = std::str::from_utf8(bytes).map_err(|e| ReportError::Render {
+            what: slash_path(rel),
+            reason: e.to_string(),
+        })?;
+        sink(rel, text)
+    })
 }
 
 /// A relative path with `/` separators, as the manifest lists it.
@@ -95,7 +117,18 @@ fn slash_path(rel: &Path) -> String {
         .join("/")
 }
 
-/// All of the bundle's files in memory, in writing order (for tests and previews).
+/// Every file of the bundle in memory as bytes, `tables.xlsx` included, in writing order.
+pub fn render_outputs(bundle: &Bundle) -> Result<Vec<(PathBuf, Vec<u8>)>, ReportError> {
+    let mut files = Vec::new();
+    for_each_output(bundle, |rel, contents| {
+        files.push((rel.to_path_buf(), contents.to_vec()));
+        Ok(())
+    })?;
+    Ok(files)
+}
+
+/// The bundle's text files in memory (all but `tables.xlsx`, see [`render_outputs`]), in
+/// writing order (for tests and previews).
 pub fn render_files(bundle: &Bundle) -> Result<Vec<(PathBuf, String)>, ReportError> {
     let mut files = Vec::new();
     for_each_file(bundle, |rel, contents| {
@@ -129,7 +162,7 @@ fn sibling(parent: &Path, name: &OsStr, tag: &str) -> PathBuf {
     }
 }
 
-fn write_file(dir: &Path, rel: &Path, contents: &str) -> Result<(), ReportError> {
+fn write_file(dir: &Path, rel: &Path, contents: &[u8]) -> Result<(), ReportError> {
     let path = dir.join(rel);
     if let Some(p) = path.parent() {
         fs::create_dir_all(p).map_err(io_err(p, "create folder"))?;
@@ -140,7 +173,7 @@ fn write_file(dir: &Path, rel: &Path, contents: &str) -> Result<(), ReportError>
         .create_new(true)
         .open(&path)
         .map_err(io_err(&path, "create file"))?;
-    f.write_all(contents.as_bytes())
+    f.write_all(contents)
         .map_err(io_err(&path, "write file"))?;
     f.sync_all().map_err(io_err(&path, "sync file"))?;
     Ok(())
@@ -242,7 +275,7 @@ pub fn write_bundle_with(
 
 fn write_into(bundle: &Bundle, tmp: &Path, opts: &WriteOptions<'_>) -> Result<(), ReportError> {
     let mut dirs = vec![tmp.to_path_buf()];
-    for_each_file(bundle, |rel, contents| {
+    for_each_output(bundle, |rel, contents| {
         if (opts.stop_requested)() {
             return Err(ReportError::Interrupted);
         }

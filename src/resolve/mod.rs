@@ -175,7 +175,7 @@ fn resolve_module(
                             let _ = typing::calibration(&mut cx, &v);
                         }
                         Some(Returns::Printed) => {
-                            let _ = typing::printed(&mut cx, &v, &l.name.name);
+                            let _ = typing::printed_any(&mut cx, &v, &l.name.name);
                         }
                         _ => {}
                     }

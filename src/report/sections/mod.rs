@@ -16,6 +16,7 @@ pub mod impact;
 pub mod simulation;
 pub mod stiffness;
 pub mod study;
+pub mod summary;
 pub mod track_modes;
 pub mod vehicle_modes;
 pub mod wheel_load_export;

@@ -21,7 +21,10 @@ pub(crate) use closed_loop::{closed_loop, effect};
 pub(crate) use geometry::geometry;
 pub(crate) use scenario::scenario;
 pub(crate) use study::study;
-pub(crate) use track::{calibration, layer, printed, rail, sleeper, stiffness_source, track};
+pub(crate) use track::{
+    calibration, layer, printed_any, printed_case, printed_study, rail, sleeper, stiffness_source,
+    track,
+};
 pub(crate) use vehicle::vehicle;
 
 pub(crate) use geometry::spectrum;

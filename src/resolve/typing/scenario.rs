@@ -100,6 +100,10 @@ pub(crate) fn scenario(cx: &mut Cx<'_>, rec: &Record) -> Option<Scenario> {
         None => Some(Vec::new()),
         Some(v) => wheel_defects(cx, v),
     };
+    let reference = match f.value(cx, &sc::REFERENCE) {
+        None => Some(None),
+        Some(v) => super::printed_case(cx, v, sc::REFERENCE.name).map(Some),
+    };
     let (analyses, analysis_blocks) = analyses(cx, &mut f, rec);
     let field_spans = f.finish(cx);
     let (veh, trk, geo, speed, model) = (veh?, trk?, geo?, speed?, model?);
@@ -144,6 +148,7 @@ pub(crate) fn scenario(cx: &mut Cx<'_>, rec: &Record) -> Option<Scenario> {
         reports: reps?,
         analyses,
         wheel_defects: defects?,
+        reference: reference?,
         span: decl_span(rec),
         field_spans,
     };

@@ -20,6 +20,8 @@ const STORED_AS: &[(&str, &str, Option<&str>)] = &[
     ("suspension", "damping", Some("law")),
     ("suspension", "mounting_stiffness", Some("law")),
     ("suspension", "damper_curve", Some("law")),
+    // Serialised only when written (a report-only field; stage keys stay as they were).
+    ("scenario", "reference", None),
 ];
 const NOT_FIELDS: &[&str] = &["name", "analyses"];
 

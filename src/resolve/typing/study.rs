@@ -182,6 +182,10 @@ pub(crate) fn study(cx: &mut Cx<'_>, rec: &Record) -> Option<Study> {
     let stiffnesses = stiffness_levels(cx, &mut f);
     let runs_v = f.value(cx, &st::RUNS);
     let reps = reports(cx, &mut f);
+    let reference = match f.value(cx, &st::REFERENCE) {
+        None => Some(None),
+        Some(v) => super::printed_study(cx, v, st::REFERENCE.name).map(Some),
+    };
     let field_spans = f.finish(cx);
     let (base, speeds, geometries, stiffnesses, runs_v) =
         (base?, speeds?, geometries?, stiffnesses?, runs_v?);
@@ -204,6 +208,7 @@ pub(crate) fn study(cx: &mut Cx<'_>, rec: &Record) -> Option<Study> {
         stiffnesses,
         runs,
         reports: reps?,
+        reference: reference?,
         span: decl_span(rec),
         field_spans,
     })

@@ -2,7 +2,7 @@
 
 use super::{data_file, decl_span, record, spec_num, spec_num_list, Cx, Fields};
 use crate::diag::{did_you_mean, Diagnostic};
-use crate::ir::printed::{self, PrintedReference};
+use crate::ir::printed::{self, CaseReference, Printed, PrintedReference, StudyReference};
 use crate::ir::printed_schema as pr;
 use crate::ir::{
     ballast_schema as bs, benkelman_schema as bk, dissertation_schema as ds, layer_schema as ls,
@@ -14,6 +14,7 @@ use crate::ir::{
     StiffnessSource, Track,
 };
 use crate::resolve::value::{Record, VKind, Value};
+use crate::syntax::Span;
 
 /// A `rail` block.
 pub(crate) fn rail(cx: &mut Cx<'_>, rec: &Record) -> Option<Rail> {
@@ -213,8 +214,8 @@ pub(crate) fn stiffness_source(cx: &mut Cx<'_>, v: &Value, what: &str) -> Option
     })
 }
 
-/// A `printed("…")` value: the dissertation's printed values of one data set.
-pub(crate) fn printed(cx: &mut Cx<'_>, v: &Value, what: &str) -> Option<PrintedReference> {
+/// A `printed("…")` value of any kind, and where it is written.
+pub(crate) fn printed_any(cx: &mut Cx<'_>, v: &Value, what: &str) -> Option<(Printed, Span)> {
     let call = match &v.kind {
         VKind::Call(c) if c.func == "printed" => c,
         VKind::Error => return None,
@@ -226,7 +227,7 @@ pub(crate) fn printed(cx: &mut Cx<'_>, v: &Value, what: &str) -> Option<PrintedR
                 )
                 .with_label(v.span, format!("this is {}", v.describe()))
                 .with_help(
-                    "name a data set of stdlib/thesis.dvti: `use stdlib.thesis`, then \
+                    "name printed values of stdlib/thesis.dvti: `use stdlib.thesis`, then \
                      `reference = thesis.section4_inside`",
                 ),
             );
@@ -237,25 +238,72 @@ pub(crate) fn printed(cx: &mut Cx<'_>, v: &Value, what: &str) -> Option<PrintedR
     let mut f = Fields::new(&rec);
     let name_v = f.value(cx, &pr::SET)?;
     let name = super::string(cx, name_v, pr::SET.name, pr::SET.example)?;
-    match printed::set(name) {
-        Some(set) => Some(PrintedReference { set, span: v.span }),
+    match printed::lookup(name) {
+        Some(p) => Some((p, v.span)),
         None => {
-            let names = printed::SETS.iter().map(|s| s.name);
-            let help = match did_you_mean(name, names.clone()) {
+            let help = match did_you_mean(name, printed::names()) {
                 Some(h) => format!("did you mean `{h}`?"),
                 None => format!(
-                    "the printed data sets are {}",
-                    names.collect::<Vec<_>>().join(", ")
+                    "the printed values are {}",
+                    printed::names().collect::<Vec<_>>().join(", ")
                 ),
             };
             cx.err(
                 Diagnostic::error(
                     "unknown_name",
-                    format!("the dissertation prints no data set `{name}`"),
+                    format!("the dissertation prints no values called `{name}`"),
                 )
-                .with_label(name_v.span, "not a printed data set")
+                .with_label(name_v.span, "not printed values dvti knows")
                 .with_help(help),
             );
+            None
+        }
+    }
+}
+
+/// Reports printed values of the wrong kind for `what` (e.g. a Table 35 case named by a
+/// measurement).
+fn wrong_printed(cx: &mut Cx<'_>, span: Span, what: &str, found: Printed, wanted: &str) {
+    cx.err(
+        Diagnostic::error(
+            "wrong_type",
+            format!("`{what}` must be {wanted}, found {}", found.describe()),
+        )
+        .with_label(span, "printed values of another kind")
+        .with_help(format!(
+            "the kinds of printed values are listed in stdlib/thesis.dvti; `{what}` here takes {wanted}"
+        )),
+    );
+}
+
+/// A `printed("…")` value: the dissertation's printed values of one measured data set.
+pub(crate) fn printed(cx: &mut Cx<'_>, v: &Value, what: &str) -> Option<PrintedReference> {
+    match printed_any(cx, v, what)? {
+        (Printed::Set(set), span) => Some(PrintedReference { set, span }),
+        (other, span) => {
+            wrong_printed(cx, span, what, other, "a measured data set's printed values");
+            None
+        }
+    }
+}
+
+/// A scenario's `reference`: one printed simulation case (Table 35).
+pub(crate) fn printed_case(cx: &mut Cx<'_>, v: &Value, what: &str) -> Option<CaseReference> {
+    match printed_any(cx, v, what)? {
+        (Printed::Case(case), span) => Some(CaseReference { case, span }),
+        (other, span) => {
+            wrong_printed(cx, span, what, other, "a printed simulation case");
+            None
+        }
+    }
+}
+
+/// A study's `reference`: a printed study table (Table 40).
+pub(crate) fn printed_study(cx: &mut Cx<'_>, v: &Value, what: &str) -> Option<StudyReference> {
+    match printed_any(cx, v, what)? {
+        (Printed::Study(study), span) => Some(StudyReference { study, span }),
+        (other, span) => {
+            wrong_printed(cx, span, what, other, "a printed study table");
             None
         }
     }

@@ -111,6 +111,7 @@ fn summary_section(id: &str, r: &LoopReport) -> Section {
     let num =
         |q: &str, v: f64, d: u8, unit: &str| vec![Cell::text(q), Cell::num(v, d), Cell::text(unit)];
     let summary = Table::new(format!("{id}_summary"), "Closed loop: summary")
+        .headline()
         .column("quantity", None)
         .column("value", None)
         .column("unit", None)

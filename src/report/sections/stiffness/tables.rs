@@ -84,6 +84,10 @@ pub fn history_tables(r: &CalibrationReport) -> Vec<Table> {
         Cell::Empty,
         Cell::Empty,
     ]);
+    // Beside the printed Table 30 it is one of the calibration's headline results.
+    if printed.is_some() {
+        t = t.headline();
+    }
     vec![t]
 }
 
@@ -195,7 +199,8 @@ pub fn error_tables(r: &CalibrationReport) -> Vec<Table> {
                     &initial,
                     &reference::TABLE27.map(|(s, e, _)| (s, e)),
                     a,
-                ));
+                )
+                .headline());
             }
             rows_of(&det.final_errors)
         }
@@ -222,7 +227,8 @@ pub fn error_tables(r: &CalibrationReport) -> Vec<Table> {
             &final_rows,
             &reference::TABLE31,
             a,
-        ));
+        )
+        .headline());
     }
     out
 }

@@ -141,7 +141,7 @@ pub fn sections(
         for t in [
             tables::table38(study, &id, &runs),
             tables::table39(study, &id, &runs),
-            tables::table40(&id, &runs),
+            tables::table40(study, &id, &runs),
         ]
         .into_iter()
         .flatten()

@@ -7,16 +7,6 @@ use crate::ir;
 use crate::report::{Cell, Section, Table};
 use dvti_dyn::DlfDefinition;
 
-/// The dissertation's Table 40 as printed: (XYZ, V km/h, combined Y and Z, Z = 0, Y = 0),
-/// DLF %.
-const TABLE40: [(&str, f64, f64, f64, f64); 5] = [
-    ("611", 300.0, 11.1, 11.4, 8.6),
-    ("522", 250.0, 25.2, 24.6, 6.3),
-    ("333", 160.0, 19.5, 19.3, 5.0),
-    ("244", 120.0, 74.6, 75.5, 7.0),
-    ("154", 80.0, 76.7, 77.2, 13.6),
-];
-
 /// Track quality factor n of DB 1993 per geometry level Y, as Table 41 assigns it to the
 /// hybrid runs (Y = 1, 2: very good 0.10; Y = 3: good 0.15; Y = 4: bad 0.20; Y = 5: very
 /// bad 0.25). Other levels have no published class.
@@ -196,37 +186,58 @@ pub(super) fn table39(study: &ir::Study, id: &str, runs: &[Run]) -> Option<Table
     Some(t)
 }
 
-/// Table 40: the hybrid runs beside their partners and the dissertation's printed values.
-pub(super) fn table40(id: &str, runs: &[Run]) -> Option<Table> {
+/// Table 40: the hybrid runs beside their partners and, when the study declares its
+/// `reference`, the dissertation's printed values.
+pub(super) fn table40(study: &ir::Study, id: &str, runs: &[Run]) -> Option<Table> {
     let hybrid: Vec<&Run> = runs.iter().filter(|r| r.y > 0 && r.z > 0).collect();
     if hybrid.is_empty() {
         return None;
     }
-    let mut t = Table::new(
-        format!("{id}_table40"),
-        "Hybrid runs: DLF (%) with both excitations and with each alone (Table 40 layout); \
-         the dissertation's columns are its printed Table 40, for comparison",
-    )
-    .column("XYZ", None)
-    .column("V", Some("km/h"))
-    .column("Y and Z", Some("%"))
-    .column("Z = 0", Some("%"))
-    .column("Y = 0", Some("%"))
-    .column("dissertation Y and Z", Some("%"))
-    .column("dissertation Z = 0", Some("%"))
-    .column("dissertation Y = 0", Some("%"));
+    let printed = study.reference.map(|r| r.study);
+    let caption = match printed {
+        Some(p) => format!(
+            "Hybrid runs: DLF (%) with both excitations and with each alone (Table 40 layout); \
+             the dissertation's columns are its printed {} (`reference = thesis.{}`), Δ = dvti − \
+             dissertation",
+            p.table, p.name
+        ),
+        None => "Hybrid runs: DLF (%) with both excitations and with each alone (Table 40 \
+                 layout); the study declares no printed `reference` to compare with"
+            .to_owned(),
+    };
+    let mut t = Table::new(format!("{id}_table40"), caption)
+        .column("XYZ", None)
+        .column("V", Some("km/h"))
+        .column("Y and Z", Some("%"))
+        .column("Z = 0", Some("%"))
+        .column("Y = 0", Some("%"));
+    if printed.is_some() {
+        t = t
+            .column("dissertation Y and Z", Some("%"))
+            .column("dissertation Z = 0", Some("%"))
+            .column("dissertation Y = 0", Some("%"))
+            .column("Δ Y and Z", Some("%"));
+    }
     for r in hybrid {
-        let printed = TABLE40.iter().find(|p| p.0 == r.code);
-        t = t.row(vec![
+        let ours = Some(r.dlf()).filter(|d| d.is_finite());
+        let mut row = vec![
             Cell::text(&r.code),
             Cell::num(r.speed_kmh, 0),
-            dlf_cell(Some(r.dlf())),
+            dlf_cell(ours),
             dlf_cell(find(runs, r.x, r.y, 0).map(Run::dlf)),
             dlf_cell(find(runs, r.x, 0, r.z).map(Run::dlf)),
-            dlf_cell(printed.map(|p| p.2)),
-            dlf_cell(printed.map(|p| p.3)),
-            dlf_cell(printed.map(|p| p.4)),
-        ]);
+        ];
+        if let Some(p) = printed {
+            let row_p = p.row(&r.code);
+            let diff = ours.zip(row_p).map(|(d, p)| d - p.2);
+            row.extend([
+                dlf_cell(row_p.map(|p| p.2)),
+                dlf_cell(row_p.map(|p| p.3)),
+                dlf_cell(row_p.map(|p| p.4)),
+                dlf_cell(diff),
+            ]);
+        }
+        t = t.row(row);
     }
     Some(t)
 }
