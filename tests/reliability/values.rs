@@ -217,7 +217,9 @@ fn adjusted_values_are_warnings_at_their_fields_and_in_the_report() {
     // The sum (line 31), the output rate (line 35), the track modes (line 33), in stage
     // order: geometry, track modes, simulation.
     assert_eq!(lines, [31, 33, 35], "{:?}", built.warnings);
-    let report = &built.bundle.sections[0];
+    // Right after the summary, before any result.
+    assert_eq!(built.bundle.sections[0].title, "Summary");
+    let report = &built.bundle.sections[1];
     assert_eq!(report.title, "Warnings");
     assert_eq!(report.paragraphs.len(), 4, "{:?}", report.paragraphs);
     assert!(report.paragraphs[2].contains("asks for 5000 track modes"));

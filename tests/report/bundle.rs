@@ -140,6 +140,7 @@ fn two_writes_are_byte_identical_except_timing() {
         "report.html",
         "report.md",
         "tables/dlf.csv",
+        "tables.xlsx",
         "timing.json",
     ];
     let names: Vec<String> = fa

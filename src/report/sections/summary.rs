@@ -130,6 +130,8 @@ fn what_was_run(runs: &[Ran<'_>], studies: &[&ir::Study], loops: usize) -> Strin
 
 /// The scenarios' key settings and headline numbers, one row each.
 fn runs_table(runs: &[Ran<'_>]) -> Option<Table> {
+    // Closed-form scenarios have their own tables; this one is of the simulations.
+    let runs: Vec<&Ran<'_>> = runs.iter().filter(|r| r.result.is_some()).collect();
     if runs.is_empty() {
         return None;
     }
@@ -327,22 +329,25 @@ pub fn stand_ins(runs: &[Ran<'_>], studies: &[&ir::Study]) -> Vec<String> {
         ));
     }
     for st in studies {
+        // Only the levels the study's runs use.
         let geo: Vec<String> = st
             .geometries
             .iter()
+            .filter(|g| st.runs.iter().any(|r| r.y == g.index))
             .filter(|g| synthetic(&g.geometry))
             .map(|g| format!("Y = {}", g.index))
             .collect();
         let stiff: Vec<String> = st
             .stiffnesses
             .iter()
+            .filter(|z| st.runs.iter().any(|r| r.z == z.index))
             .filter(|z| stiffness_stand_in(&z.stiffness).is_some())
             .map(|z| format!("Z = {}", z.index))
             .collect();
         if !geo.is_empty() || !stiff.is_empty() {
             push(format!(
-                "Study `{}`: declared stand-ins for unpublished data: synthetic geometry at \
-                 {}; stiffness drawn from statistics at {} (see the run list's levels).",
+                "Study `{}`: declared stand-ins for unpublished data, in the levels its runs \
+                 use: synthetic geometry at {}; stiffness drawn from statistics at {}.",
                 st.name,
                 if geo.is_empty() { "no level".into() } else { geo.join(", ") },
                 if stiff.is_empty() { "no level".into() } else { stiff.join(", ") }

@@ -146,10 +146,11 @@ pub fn sections(
         .into_iter()
         .flatten()
         {
-            tables_section = tables_section.table(t);
+            // The dissertation's layouts are the study's headline results (the summary).
+            tables_section = tables_section.table(t.headline());
         }
         if let Some(t) = tables::table41(study, &id, &runs)? {
-            tables_section = tables_section.table(t);
+            tables_section = tables_section.table(t.headline());
         }
         if let Some(f) = figures::figure50(study, &id, &runs)? {
             tables_section = tables_section.figure(f);
