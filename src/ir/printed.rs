@@ -359,7 +359,11 @@ mod tests {
             assert!(doc.contains(&format!("`{}`", s.name)), "{doc}");
             assert_eq!(set(s.name), Some(s));
         }
-        for name in CASES.iter().map(|c| c.name).chain(STUDIES.iter().map(|s| s.name)) {
+        for name in CASES
+            .iter()
+            .map(|c| c.name)
+            .chain(STUDIES.iter().map(|s| s.name))
+        {
             let binding = format!("let {name} = printed(\"{name}\")");
             assert!(stdlib.contains(&binding), "thesis.dvti lacks `{binding}`");
             assert!(doc.contains(&format!("`{name}`")), "{doc}");

@@ -187,8 +187,9 @@ pub fn assemble(
 /// summary, leaving a pointer where it was: each table is shown once, first.
 fn move_headlines(summary: &mut Section, sections: &mut [Section]) {
     for s in sections.iter_mut() {
-        let (moved, kept): (Vec<_>, Vec<_>) =
-            std::mem::take(&mut s.tables).into_iter().partition(|t| t.headline);
+        let (moved, kept): (Vec<_>, Vec<_>) = std::mem::take(&mut s.tables)
+            .into_iter()
+            .partition(|t| t.headline);
         s.tables = kept;
         if !moved.is_empty() {
             let ids: Vec<String> = moved.iter().map(|t| format!("`{}`", t.id)).collect();

@@ -11,7 +11,8 @@ use super::model::{Bundle, Figure, Section, Table};
 use super::render::{excerpt_note, shown_rows};
 use super::ReportError;
 
-const STYLE: &str = "body{font-family:sans-serif;max-width:64rem;margin:1.5rem auto;padding:0 1rem;\
+const STYLE: &str =
+    "body{font-family:sans-serif;max-width:64rem;margin:1.5rem auto;padding:0 1rem;\
 color:#222;line-height:1.4}h1{font-size:1.5rem;margin:.5rem 0}h2{font-size:1.2rem;\
 margin:1.6rem 0 .5rem;border-bottom:1px solid #ccc}\
 nav.toc{font-size:.9rem;margin:.3rem 0 .8rem}nav.toc ol{margin:.2rem 0;padding-left:1.4rem}\

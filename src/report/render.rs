@@ -27,7 +27,11 @@ pub fn shown_rows(t: &Table) -> Vec<Option<&[Cell]>> {
         .map(|r| Some(r.as_slice()))
         .collect();
     out.push(None);
-    out.extend(t.rows[n - EXCERPT_TAIL..].iter().map(|r| Some(r.as_slice())));
+    out.extend(
+        t.rows[n - EXCERPT_TAIL..]
+            .iter()
+            .map(|r| Some(r.as_slice())),
+    );
     out
 }
 

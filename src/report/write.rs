@@ -173,8 +173,7 @@ fn write_file(dir: &Path, rel: &Path, contents: &[u8]) -> Result<(), ReportError
         .create_new(true)
         .open(&path)
         .map_err(io_err(&path, "create file"))?;
-    f.write_all(contents)
-        .map_err(io_err(&path, "write file"))?;
+    f.write_all(contents).map_err(io_err(&path, "write file"))?;
     f.sync_all().map_err(io_err(&path, "sync file"))?;
     Ok(())
 }

@@ -55,7 +55,10 @@ fn write_table(sheet: &mut Worksheet, t: &Table, bold: &Format) -> Result<(), Xl
     for (j, c) in t.columns.iter().enumerate() {
         let col = u16::try_from(j).unwrap_or(u16::MAX);
         sheet.write_string_with_format(0, col, text(&c.heading()), bold)?;
-        sheet.set_column_width(col, (c.heading().chars().count() as f64 + 2.0).clamp(8.0, 40.0))?;
+        sheet.set_column_width(
+            col,
+            (c.heading().chars().count() as f64 + 2.0).clamp(8.0, 40.0),
+        )?;
     }
     sheet.set_freeze_panes(1, 0)?;
     for (i, row) in t.rows.iter().enumerate() {

@@ -12,6 +12,7 @@ use dvti::report::Table;
 fn text() -> String {
     format!(
         "{}
+use stdlib.thesis
 let g1 = scale_sd(psd(erri_low_vertical, length = 120 m, band = 0.5 m .. 50 m, seed = 11), 1.0 mm)
 let z1 = stand_in(sd = 0.20 mm, mean = 1.05 mm, seats = 20, seed = 21)
 
@@ -41,6 +42,7 @@ study tiny {{
   }}
   runs = [grid(x = 1 .. 2, y = 0 .. 1, z = 0 .. 1)]
   reports = [dlf_table, esd]
+  reference = thesis.table40
 }}
 ",
         sup::header(20)

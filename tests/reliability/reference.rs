@@ -129,3 +129,32 @@ fn a_wrong_reference_is_refused_with_help() {
     let out = errors(", reference = thesis.section4_insde");
     assert!(out.contains("section4_inside"), "{out}");
 }
+
+#[test]
+fn printed_values_of_another_kind_are_refused() {
+    // A Table 35 case is no measurement's reference.
+    let out = errors(", reference = thesis.table35_2012");
+    assert!(
+        out.contains("must be a measured data set's printed values"),
+        "{out}"
+    );
+    // A measured data set is no scenario's reference, a case no study's.
+    let scenario = "use stdlib.thesis\nuse stdlib.vehicles.locomotive_bobo\n\
+        scenario s {\n  model = rigid\n  vehicle = locomotive_bobo\n  speed = 100 km/h\n  \
+        run_length = 50 m\n  reference = thesis.section4_inside\n}\n";
+    let checked = check_source("kind.dvti", scenario, None);
+    let out = dvti::diag::render_plain(&checked.diagnostics);
+    assert!(out.contains("must be a printed simulation case"), "{out}");
+    let fixed = scenario.replace("thesis.section4_inside", "thesis.table35_2014");
+    let checked = check_source("kind.dvti", &fixed, None);
+    assert!(
+        !checked.has_errors(),
+        "{}",
+        dvti::diag::render_plain(&checked.diagnostics)
+    );
+    let case = checked.modules[0].scenarios[0].reference.expect("declared");
+    assert_eq!(
+        (case.case.row, case.case.column),
+        ("geometry + stiffness", "2014")
+    );
+}

@@ -168,8 +168,9 @@ fn runs_table(runs: &[Ran<'_>]) -> Option<Table> {
             num(sc.speed.filter(|_| r.result.is_some()).map(|v| v * 3.6), 0),
             num(w.map(|w| w.cv_percent), 1),
             num(w.map(|w| w.dlf_percent), 1),
-            sc.reference
-                .map_or(Cell::Empty, |c| Cell::text(format!("thesis.{}", c.case.name))),
+            sc.reference.map_or(Cell::Empty, |c| {
+                Cell::text(format!("thesis.{}", c.case.name))
+            }),
         ]);
     }
     Some(t)
@@ -180,9 +181,11 @@ fn runs_table(runs: &[Ran<'_>]) -> Option<Table> {
 fn printed_tables(runs: &[Ran<'_>]) -> Vec<&'static str> {
     let mut out: Vec<&'static str> = Vec::new();
     for c in ir::printed::CASES {
-        let used = runs
-            .iter()
-            .any(|r| r.scenario.reference.is_some_and(|x| x.case.table == c.table));
+        let used = runs.iter().any(|r| {
+            r.scenario
+                .reference
+                .is_some_and(|x| x.case.table == c.table)
+        });
         if used && !out.contains(&c.table) {
             out.push(c.table);
         }
@@ -230,14 +233,23 @@ fn comparison(table: &'static str, runs: &[Ran<'_>]) -> Table {
             .column(format!("{c} Δ"), Some("%"));
     }
     for (q, pick) in [
-        ("DLF", (|w: &WheelStatistics| w.dlf_percent) as fn(&WheelStatistics) -> f64),
+        (
+            "DLF",
+            (|w: &WheelStatistics| w.dlf_percent) as fn(&WheelStatistics) -> f64,
+        ),
         ("CV", |w: &WheelStatistics| w.cv_percent),
     ] {
         for row in &rows {
             let mut cells = vec![Cell::text(q), Cell::text(*row)];
             for col in &cols {
                 let case = cases.iter().find(|c| c.row == *row && c.column == *col);
-                let printed = case.map(|c| if q == "DLF" { c.dlf_percent } else { c.cv_percent });
+                let printed = case.map(|c| {
+                    if q == "DLF" {
+                        c.dlf_percent
+                    } else {
+                        c.cv_percent
+                    }
+                });
                 let ours = case
                     .and_then(|c| {
                         runs.iter()
@@ -317,7 +329,10 @@ pub fn stand_ins(runs: &[Ran<'_>], studies: &[&ir::Study]) -> Vec<String> {
         }
         if let Some(t) = &sc.track {
             if let Some(d) = t.stiffness.as_ref().and_then(stiffness_stand_in) {
-                push(format!("Track `{}`: the per-seat stiffness is {d}.", t.name));
+                push(format!(
+                    "Track `{}`: the per-seat stiffness is {d}.",
+                    t.name
+                ));
             }
         }
     }
@@ -349,8 +364,16 @@ pub fn stand_ins(runs: &[Ran<'_>], studies: &[&ir::Study]) -> Vec<String> {
                 "Study `{}`: declared stand-ins for unpublished data, in the levels its runs \
                  use: synthetic geometry at {}; stiffness drawn from statistics at {}.",
                 st.name,
-                if geo.is_empty() { "no level".into() } else { geo.join(", ") },
-                if stiff.is_empty() { "no level".into() } else { stiff.join(", ") }
+                if geo.is_empty() {
+                    "no level".into()
+                } else {
+                    geo.join(", ")
+                },
+                if stiff.is_empty() {
+                    "no level".into()
+                } else {
+                    stiff.join(", ")
+                }
             ));
         }
     }

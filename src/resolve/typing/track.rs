@@ -281,7 +281,13 @@ pub(crate) fn printed(cx: &mut Cx<'_>, v: &Value, what: &str) -> Option<PrintedR
     match printed_any(cx, v, what)? {
         (Printed::Set(set), span) => Some(PrintedReference { set, span }),
         (other, span) => {
-            wrong_printed(cx, span, what, other, "a measured data set's printed values");
+            wrong_printed(
+                cx,
+                span,
+                what,
+                other,
+                "a measured data set's printed values",
+            );
             None
         }
     }

@@ -153,6 +153,7 @@ fn summary_table(id: &str, r: &DynamicReport, duration: f64) -> Table {
         format!("{id}_summary"),
         "Closed loop on the wheel load: summary",
     )
+    .headline()
     .column("quantity", None)
     .column("value", None)
     .column("unit", None)

@@ -193,14 +193,17 @@ pub fn error_tables(r: &CalibrationReport) -> Vec<Table> {
                 Some(&measured_max),
             ));
             if own {
-                out.push(comparison(
-                    format!("{id}_table27"),
-                    "Initial errors at seats 10–20 beside Table 27 (measured − simulated)".into(),
-                    &initial,
-                    &reference::TABLE27.map(|(s, e, _)| (s, e)),
-                    a,
-                )
-                .headline());
+                out.push(
+                    comparison(
+                        format!("{id}_table27"),
+                        "Initial errors at seats 10–20 beside Table 27 (measured − simulated)"
+                            .into(),
+                        &initial,
+                        &reference::TABLE27.map(|(s, e, _)| (s, e)),
+                        a,
+                    )
+                    .headline(),
+                );
             }
             rows_of(&det.final_errors)
         }
