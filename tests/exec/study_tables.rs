@@ -85,9 +85,9 @@ fn tiny_study_gives_the_dissertation_table_layouts() {
         ids,
         vec![
             "tiny_runs",
+            "tiny_table40",
             "tiny_table38",
             "tiny_table39",
-            "tiny_table40",
             "tiny_table41"
         ]
     );
@@ -118,7 +118,7 @@ fn tiny_study_gives_the_dissertation_table_layouts() {
     assert_eq!(tables[0].rows[0][0].render(), "100");
     assert_eq!(dlf100, "0.0", "perfect run DLF");
     // No cell of the Table 39 layout (stiffness only) is negative.
-    for row in &tables[2].rows {
+    for row in &tables[3].rows {
         for c in &row[2..] {
             let v: f64 = c.render().parse().expect("a number");
             assert!(v >= 0.0, "Table 39 cell {v}");

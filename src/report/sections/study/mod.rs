@@ -138,10 +138,11 @@ pub fn sections(
     let esd = wants(Report::Esd) || study.base.reports.contains(&Report::Esd);
     let mut tables_section = tables::runs_section(study, &id, &runs);
     if wants(Report::DlfTable) || wants(Report::WheelLoadStatistics) {
+        // Table 40 first: it is the one beside the dissertation's printed values.
         for t in [
+            tables::table40(study, &id, &runs),
             tables::table38(study, &id, &runs),
             tables::table39(study, &id, &runs),
-            tables::table40(study, &id, &runs),
         ]
         .into_iter()
         .flatten()
