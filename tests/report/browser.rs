@@ -6,8 +6,9 @@
 //! runs it with `--dump-dom` and the script writes its findings into the DOM: every link of
 //! the table of contents resolves, no table is wider than the page, every figure's SVG is an
 //! SVG element with a drawn extent, and (main job) the Table 35 comparison ends within the
-//! first screen of a 1280 × 800 window. A screenshot of each first screen is kept under the
-//! test's temporary target folder, whose path is printed, for review.
+//! first screen of a 1280 × 800 window. A screenshot of each first screen and a print (PDF,
+//! through the print stylesheet) are kept under the test's temporary target folder, whose
+//! path is printed, for review.
 //!
 //! Without Chromium the test prints why it is skipped and returns, unless
 //! `DVTI_REQUIRE_CHROMIUM=1` (set by `.ci/run`, which installs it): then it fails.
@@ -159,6 +160,19 @@ fn check_in_browser(
     let png = std::fs::read(&shot).unwrap();
     assert!(png.starts_with(b"\x89PNG"), "{name}: no screenshot");
     println!("{name}: screenshot {}", shot.display());
+    // The print stylesheet: the page prints (collapsed parts open, no navigation).
+    let pdf = shots.join(format!("{name}.pdf"));
+    run_chromium(
+        bin,
+        &[
+            format!("--print-to-pdf={}", pdf.display()),
+            "--no-pdf-header-footer".into(),
+        ],
+        &page,
+    );
+    let bytes = std::fs::read(&pdf).unwrap();
+    assert!(bytes.starts_with(b"%PDF") && bytes.len() > 10_000, "{name}: no PDF");
+    println!("{name}: printed {}", pdf.display());
 }
 
 fn scenario_bundle(file: &str) -> Bundle {
