@@ -171,7 +171,10 @@ fn check_in_browser(
         &page,
     );
     let bytes = std::fs::read(&pdf).unwrap();
-    assert!(bytes.starts_with(b"%PDF") && bytes.len() > 10_000, "{name}: no PDF");
+    assert!(
+        bytes.starts_with(b"%PDF") && bytes.len() > 10_000,
+        "{name}: no PDF"
+    );
     println!("{name}: printed {}", pdf.display());
 }
 

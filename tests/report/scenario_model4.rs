@@ -57,4 +57,47 @@ fn table35_layout_from_the_scenario() {
     assert_eq!(dlfs.len(), 4 * 8, "four scenarios, eight wheels each");
     assert!(dlfs.iter().all(|d| d.is_finite() && *d > 0.0 && *d < 60.0));
     insta::assert_snapshot!("table35_wheel_statistics", out);
+    summary_first_and_each_thing_once(&bundle);
+}
+
+/// The answer first: the summary opens the bundle with Table 35's layout, the printed values
+/// of each scenario's declared `reference` and the differences; the shared track's modes are
+/// written once; the markdown is well under half its former 977 lines.
+fn summary_first_and_each_thing_once(bundle: &dvti::report::Bundle) {
+    use dvti::report::Cell;
+    let summary = &bundle.sections[0];
+    assert_eq!(summary.title, "Summary");
+    let t = &summary.tables[0];
+    assert_eq!(t.id, "summary_table35");
+    let num = |c: &Cell| match c {
+        Cell::Number { value, .. } => *value,
+        other => panic!("not a number: {other:?}"),
+    };
+    // Columns: quantity, case, then (dvti, dissertation, Δ) for 2012 and for 2014.
+    let printed: Vec<(String, String, f64, f64)> = t
+        .rows
+        .iter()
+        .map(|r| (r[0].render(), r[1].render(), num(&r[3]), num(&r[6])))
+        .collect();
+    let expect = [
+        ("DLF", "geometry only", 18.3, 20.7),
+        ("DLF", "geometry + stiffness", 14.3, 19.9),
+        ("CV", "geometry only", 7.0, 7.3),
+        ("CV", "geometry + stiffness", 6.0, 7.1),
+    ];
+    for ((q, case, a, b), (eq, ecase, ea, eb)) in printed.iter().zip(expect) {
+        assert_eq!((q.as_str(), case.as_str()), (eq, ecase));
+        assert!((a - ea).abs() < 1e-9 && (b - eb).abs() < 1e-9, "{q} {case}");
+    }
+    for r in &t.rows {
+        for k in [2, 5] {
+            let d = num(&r[k]) - num(&r[k + 1]);
+            assert!((num(&r[k + 2]) - d).abs() < 1e-9, "Δ {r:?}");
+        }
+    }
+    let md = dvti::report::render::markdown(bundle);
+    let modes = md.matches("## Track modes `section4_inside`").count();
+    assert_eq!(modes, 1, "the shared modal track is reported once");
+    let lines = md.lines().count();
+    assert!(lines < 977 / 2, "report.md has {lines} lines");
 }
