@@ -171,6 +171,7 @@ pub fn assemble(
     let manifest = manifest(Manifest::new(g.name.clone(), canonical), &all)?;
     let mut summary = sections::summary::section(&ran, &studies, loops);
     move_headlines(&mut summary, &mut all.sections);
+    summary.tables.extend(sections::summary::runs_table(&ran));
     let stand_ins = sections::summary::stand_ins(&ran, &studies);
     let mut head = vec![summary];
     if !stand_ins.is_empty() {

@@ -128,8 +128,9 @@ fn what_was_run(runs: &[Ran<'_>], studies: &[&ir::Study], loops: usize) -> Strin
     )
 }
 
-/// The scenarios' key settings and headline numbers, one row each.
-fn runs_table(runs: &[Ran<'_>]) -> Option<Table> {
+/// The simulated scenarios' key settings and headline numbers, one row each (the summary's
+/// last table, after the comparisons).
+pub fn runs_table(runs: &[Ran<'_>]) -> Option<Table> {
     // Closed-form scenarios have their own tables; this one is of the simulations.
     let runs: Vec<&Ran<'_>> = runs.iter().filter(|r| r.result.is_some()).collect();
     if runs.is_empty() {
@@ -291,17 +292,15 @@ fn comparison_note(table: &str, runs: &[Ran<'_>]) -> String {
     )
 }
 
-/// The summary section of a file's runs, without the headline tables other sections mark
-/// (the assembly moves those in after it).
+/// The summary section of a file's runs with the comparisons of the scenarios' printed
+/// cases; the assembly then moves in the headline tables other sections mark and appends
+/// [`runs_table`].
 pub fn section(runs: &[Ran<'_>], studies: &[&ir::Study], loops: usize) -> Section {
     let mut s = Section::new("Summary").paragraph(what_was_run(runs, studies, loops));
     for table in printed_tables(runs) {
         s = s
             .paragraph(comparison_note(table, runs))
             .table(comparison(table, runs).headline());
-    }
-    if let Some(t) = runs_table(runs) {
-        s = s.table(t.headline());
     }
     s
 }
