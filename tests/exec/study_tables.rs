@@ -12,6 +12,7 @@ use dvti::report::Table;
 fn text() -> String {
     format!(
         "{}
+use stdlib.thesis
 let g1 = scale_sd(psd(erri_low_vertical, length = 120 m, band = 0.5 m .. 50 m, seed = 11), 1.0 mm)
 let z1 = stand_in(sd = 0.20 mm, mean = 1.05 mm, seats = 20, seed = 21)
 
@@ -41,6 +42,7 @@ study tiny {{
   }}
   runs = [grid(x = 1 .. 2, y = 0 .. 1, z = 0 .. 1)]
   reports = [dlf_table, esd]
+  reference = thesis.table40
 }}
 ",
         sup::header(20)
@@ -83,9 +85,9 @@ fn tiny_study_gives_the_dissertation_table_layouts() {
         ids,
         vec![
             "tiny_runs",
+            "tiny_table40",
             "tiny_table38",
             "tiny_table39",
-            "tiny_table40",
             "tiny_table41"
         ]
     );
@@ -116,7 +118,7 @@ fn tiny_study_gives_the_dissertation_table_layouts() {
     assert_eq!(tables[0].rows[0][0].render(), "100");
     assert_eq!(dlf100, "0.0", "perfect run DLF");
     // No cell of the Table 39 layout (stiffness only) is negative.
-    for row in &tables[2].rows {
+    for row in &tables[3].rows {
         for c in &row[2..] {
             let v: f64 = c.render().parse().expect("a number");
             assert!(v >= 0.0, "Table 39 cell {v}");

@@ -17,6 +17,7 @@ pub mod impact;
 pub mod simulation;
 pub mod stiffness;
 pub mod study;
+pub mod summary;
 pub mod track_modes;
 pub mod trackside;
 pub mod vehicle_modes;

@@ -64,19 +64,22 @@ pub fn part(t: &Trackside, out: &TracksideOutput) -> Result<Part, ExecError> {
 
 /// The strain record's tables: trains, axle spacing, health, peaks, pooled statistics.
 fn strain_tables(mut s: Section, id: &str, out: &TracksideOutput) -> Section {
-    s = s.paragraph(summary(out)).table(trains(id, out));
+    s = s.paragraph(summary(out)).table(trains(id, out).headline());
     if let Some(table) = spacing(id, out) {
         s = s.table(table);
     }
     s.table(health(id, out))
         .table(peaks(id, out))
-        .table(pooled(
-            format!("{id}_cv_by_location"),
-            "Axle-peak rail-foot stress by location over every train (Table 22 layout; channels \
-             left out excluded)",
-            "location",
-            &out.by_location,
-        ))
+        .table(
+            pooled(
+                format!("{id}_cv_by_location"),
+                "Axle-peak rail-foot stress by location over every train (Table 22 layout; \
+                 channels left out excluded)",
+                "location",
+                &out.by_location,
+            )
+            .headline(),
+        )
         .table(pooled(
             format!("{id}_cv_by_channel"),
             "Axle-peak rail-foot stress by channel over every train",

@@ -138,18 +138,20 @@ pub fn sections(
     let esd = wants(Report::Esd) || study.base.reports.contains(&Report::Esd);
     let mut tables_section = tables::runs_section(study, &id, &runs);
     if wants(Report::DlfTable) || wants(Report::WheelLoadStatistics) {
+        // Table 40 first: it is the one beside the dissertation's printed values.
         for t in [
+            tables::table40(study, &id, &runs),
             tables::table38(study, &id, &runs),
             tables::table39(study, &id, &runs),
-            tables::table40(&id, &runs),
         ]
         .into_iter()
         .flatten()
         {
-            tables_section = tables_section.table(t);
+            // The dissertation's layouts are the study's headline results (the summary).
+            tables_section = tables_section.table(t.headline());
         }
         if let Some(t) = tables::table41(study, &id, &runs)? {
-            tables_section = tables_section.table(t);
+            tables_section = tables_section.table(t.headline());
         }
         if let Some(f) = figures::figure50(study, &id, &runs)? {
             tables_section = tables_section.figure(f);
