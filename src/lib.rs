@@ -30,6 +30,7 @@ pub mod analytic;
 pub mod cli;
 pub mod data;
 pub mod diag;
+pub mod diff;
 pub mod exec;
 pub mod format;
 pub mod input;

@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 mod check;
+mod diff;
 mod explain;
 mod fmt;
 mod run;
@@ -71,6 +72,34 @@ enum Command {
         /// The scenario file.
         file: PathBuf,
     },
+    /// What a change means: two `.dvti` files (or `REV:FILE FILE`) resolved and compared
+    /// value by value, or two bundles compared by inputs, stages and table cells.
+    Diff {
+        /// Two files, `REV:FILE FILE`, or two bundle folders (with --git: git's 7 arguments).
+        #[arg(required = true, num_args = 2..=7)]
+        sides: Vec<String>,
+        /// Output format: `text` or `markdown` (for a pull-request comment).
+        #[arg(long, default_value = "text", value_parser = ["text", "markdown"])]
+        format: String,
+        /// Exit 1 when anything differs (bundles: a cell beyond the tolerance), 0 otherwise.
+        #[arg(long)]
+        exit_code: bool,
+        /// Take git's external-diff arguments (`diff.dvti.command = dvti diff --git`).
+        #[arg(long)]
+        git: bool,
+        /// Bundles: absolute tolerance of every table cell.
+        #[arg(long, default_value_t = 0.0, value_name = "X")]
+        abs_tol: f64,
+        /// Bundles: relative tolerance (fraction of the larger magnitude).
+        #[arg(long, default_value_t = 0.0, value_name = "X")]
+        rel_tol: f64,
+        /// Bundles: absolute tolerance for a column or unit, e.g. `DLF=0.5` or `kN=0.1`.
+        #[arg(long = "tol", value_name = "KEY=X", value_parser = diff::parse_tol)]
+        tol: Vec<(String, f64)>,
+        /// Bundles: write the moved cells and both bundles' figures side by side here.
+        #[arg(long, value_name = "FILE.html")]
+        html: Option<PathBuf>,
+    },
 }
 
 /// Entry point of the binary.
@@ -95,5 +124,28 @@ pub fn main() -> ExitCode {
             run::Mode::Loop,
         ),
         Command::Explain { file } => explain::run(&file),
+        Command::Diff {
+            sides,
+            format,
+            exit_code,
+            git,
+            abs_tol,
+            rel_tol,
+            tol,
+            html,
+        } => diff::run(
+            &sides,
+            &diff::Options {
+                markdown: format == "markdown",
+                exit_code,
+                git,
+                tolerance: crate::diff::bundle::Tolerance {
+                    abs: abs_tol,
+                    rel: rel_tol,
+                    by_key: tol.into_iter().collect(),
+                },
+                html,
+            },
+        ),
     }
 }

@@ -2,6 +2,7 @@
 
 mod cli;
 mod diagnostics;
+mod diff;
 mod effects;
 mod fuzz;
 mod resolve;
