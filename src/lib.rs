@@ -35,6 +35,7 @@ pub mod exec;
 pub mod format;
 pub mod input;
 pub mod ir;
+pub mod lsp;
 pub mod plan;
 pub mod report;
 pub mod resolve;

@@ -9,6 +9,7 @@ mod check;
 mod diff;
 mod explain;
 mod fmt;
+mod lsp;
 mod run;
 mod signals;
 
@@ -72,6 +73,9 @@ enum Command {
         /// The scenario file.
         file: PathBuf,
     },
+    /// A language server on stdin/stdout (LSP 3.17) for editors: diagnostics as you type,
+    /// hover, completion, formatting.
+    Lsp,
     /// What a change means: two `.dvti` files (or `REV:FILE FILE`) resolved and compared
     /// value by value, or two bundles compared by inputs, stages and table cells.
     Diff {
@@ -124,6 +128,7 @@ pub fn main() -> ExitCode {
             run::Mode::Loop,
         ),
         Command::Explain { file } => explain::run(&file),
+        Command::Lsp => lsp::run(),
         Command::Diff {
             sides,
             format,

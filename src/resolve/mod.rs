@@ -17,6 +17,11 @@ mod value;
 
 pub use loader::{Stdlib, STDLIB_ENV};
 
+/// The kinds of top-level block (`rail`, `track`, `scenario`, …), for editors.
+pub fn top_kinds() -> &'static [&'static str] {
+    TOP_KINDS
+}
+
 /// The stdlib modules compiled into the binary: (module name, text), sorted by name.
 pub fn embedded_stdlib() -> &'static [(&'static str, &'static str)] {
     loader::EMBEDDED_STDLIB

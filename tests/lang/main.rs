@@ -5,5 +5,6 @@ mod diagnostics;
 mod diff;
 mod effects;
 mod fuzz;
+mod lsp;
 mod resolve;
 mod syntax;

@@ -1,0 +1,248 @@
+//! `dvti lsp` through the protocol: a client that speaks JSON-RPC to the built server over
+//! pipes (framing by `lsp-server`'s `Message`), as an editor does.
+
+use lsp_server::{Message, Notification, Request, RequestId};
+use serde_json::{json, Value};
+use std::io::{BufReader, Write};
+use std::path::Path;
+use std::process::{Child, ChildStdin, Command, Stdio};
+use std::sync::mpsc;
+use std::time::Duration;
+
+/// A client of one server process.
+pub struct Client {
+    child: Child,
+    stdin: ChildStdin,
+    incoming: mpsc::Receiver<Message>,
+    next: i32,
+    /// Notifications received while waiting for something else.
+    pub seen: Vec<Notification>,
+}
+
+impl Client {
+    /// Starts `dvti lsp` and initializes it.
+    pub fn start() -> Client {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_dvti"))
+            .arg("lsp")
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .expect("start dvti lsp");
+        let stdin = child.stdin.take().unwrap();
+        let stdout = child.stdout.take().unwrap();
+        let (tx, incoming) = mpsc::channel();
+        std::thread::spawn(move || {
+            let mut r = BufReader::new(stdout);
+            while let Ok(Some(m)) = Message::read(&mut r) {
+                if tx.send(m).is_err() {
+                    break;
+                }
+            }
+        });
+        let mut c = Client {
+            child,
+            stdin,
+            incoming,
+            next: 1,
+            seen: Vec::new(),
+        };
+        let caps = c.request(
+            "initialize",
+            json!({"processId": null, "rootUri": null, "capabilities": {}}),
+        );
+        assert_eq!(caps["capabilities"]["hoverProvider"], json!(true), "{caps}");
+        c.notify("initialized", json!({}));
+        c
+    }
+
+    fn send(&mut self, m: Message) {
+        m.write(&mut self.stdin).expect("write to the server");
+        self.stdin.flush().unwrap();
+    }
+
+    /// Sends a request and waits for its response's result.
+    pub fn request(&mut self, method: &str, params: Value) -> Value {
+        let id = self.next;
+        self.next += 1;
+        self.send(Request::new(RequestId::from(id), method.into(), params).into());
+        loop {
+            match self.recv() {
+                Message::Response(r) if r.id == RequestId::from(id) => {
+                    return match r.response_result {
+                        Ok(v) => v,
+                        Err(e) => panic!("{method}: {e:?}"),
+                    };
+                }
+                Message::Notification(n) => self.seen.push(n),
+                _ => {}
+            }
+        }
+    }
+
+    /// Sends a notification.
+    pub fn notify(&mut self, method: &str, params: Value) {
+        self.send(Notification::new(method.into(), params).into());
+    }
+
+    fn recv(&mut self) -> Message {
+        self.incoming
+            .recv_timeout(Duration::from_secs(60))
+            .expect("the server answers within 60 s")
+    }
+
+    /// Waits for the next diagnostics published for `uri`.
+    pub fn diagnostics(&mut self, uri: &str) -> Vec<Value> {
+        if let Some(i) = self.seen.iter().position(|n| is_diags_for(n, uri)) {
+            let n = self.seen.remove(i);
+            return n.params["diagnostics"].as_array().cloned().unwrap();
+        }
+        loop {
+            if let Message::Notification(n) = self.recv() {
+                if is_diags_for(&n, uri) {
+                    return n.params["diagnostics"].as_array().cloned().unwrap();
+                }
+                self.seen.push(n);
+            }
+        }
+    }
+
+    /// Shuts the server down; it exits with success.
+    pub fn shutdown(mut self) {
+        self.request("shutdown", Value::Null);
+        self.notify("exit", Value::Null);
+        let status = self.child.wait().unwrap();
+        assert!(status.success(), "{status}");
+    }
+}
+
+fn is_diags_for(n: &Notification, uri: &str) -> bool {
+    n.method == "textDocument/publishDiagnostics" && n.params["uri"] == json!(uri)
+}
+
+/// `file://` URI of a path.
+pub fn uri(p: &Path) -> String {
+    format!("file://{}", p.display())
+}
+
+fn open(c: &mut Client, uri: &str, text: &str) {
+    c.notify(
+        "textDocument/didOpen",
+        json!({"textDocument": {"uri": uri, "languageId": "dvti", "version": 1, "text": text}}),
+    );
+}
+
+fn change(c: &mut Client, uri: &str, version: i32, text: &str) {
+    c.notify(
+        "textDocument/didChange",
+        json!({"textDocument": {"uri": uri, "version": version}, "contentChanges": [{"text": text}]}),
+    );
+}
+
+fn at(uri: &str, text: &str, needle: &str, extra: usize) -> Value {
+    let off = text.find(needle).unwrap() + extra;
+    let line = text[..off].matches('\n').count();
+    let col = off - text[..off].rfind('\n').map_or(0, |i| i + 1);
+    json!({"textDocument": {"uri": uri}, "position": {"line": line, "character": col}})
+}
+
+/// One line per diagnostic: severity, code, range, message (for snapshots).
+fn summary(diags: &[Value]) -> String {
+    diags
+        .iter()
+        .map(|d| {
+            let r = &d["range"];
+            format!(
+                "{} {} {}:{}-{}:{} {}",
+                d["severity"],
+                d["code"].as_str().unwrap_or(""),
+                r["start"]["line"],
+                r["start"]["character"],
+                r["end"]["line"],
+                r["end"]["character"],
+                d["message"].as_str().unwrap_or("")
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+const TABLE1: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/scenarios/table1_zimmermann.dvti"
+);
+
+#[test]
+fn diagnostics_hover_completion_and_formatting_over_the_protocol() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("t1.dvti");
+    let good = std::fs::read_to_string(TABLE1).unwrap();
+    let bad = good.replace("spacing = 600 mm", "spacng = 600 mm");
+    std::fs::write(&path, &bad).unwrap();
+    let u = uri(&path);
+    let mut c = Client::start();
+    open(&mut c, &u, &bad);
+    let diags = c.diagnostics(&u);
+    insta::assert_snapshot!("lsp_unknown_field", summary(&diags));
+    // The edit that fixes it clears the diagnostics.
+    change(&mut c, &u, 2, &good);
+    assert_eq!(c.diagnostics(&u), Vec::<Value>::new());
+    // Hover: a field of the enclosing block, from the schema; a quantity's SI value.
+    let h = c.request("textDocument/hover", at(&u, &good, "spacing = 600", 2));
+    insta::assert_snapshot!("lsp_hover_field", h["contents"]["value"].as_str().unwrap());
+    let h = c.request("textDocument/hover", at(&u, &good, "600 mm", 1));
+    assert_eq!(
+        h["contents"]["value"],
+        json!("`600 mm` = 0.6 m (length (m))")
+    );
+    // Completion: the fields of the enclosing `zimmermann` block; stdlib modules after `use`.
+    let items = c.request("textDocument/completion", at(&u, &good, "spacing = 600", 0));
+    let labels: Vec<&str> = items
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|i| i["label"].as_str().unwrap())
+        .collect();
+    assert!(
+        labels.contains(&"wheel_load") && labels.contains(&"sleeper_area"),
+        "{labels:?}"
+    );
+    let typed = format!("use stdlib.\n{good}");
+    change(&mut c, &u, 3, &typed);
+    let items = c.request("textDocument/completion", at(&u, &typed, "use stdlib.", 11));
+    let labels: Vec<&str> = items
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|i| i["label"].as_str().unwrap())
+        .collect();
+    assert!(
+        labels.contains(&"pads") && labels.contains(&"rails"),
+        "{labels:?}"
+    );
+    // Formatting: one edit to the text `dvti fmt` writes.
+    let loose = good.replace("spacing = 600 mm", "spacing   =  600 mm");
+    change(&mut c, &u, 4, &loose);
+    let edits = c.request(
+        "textDocument/formatting",
+        json!({"textDocument": {"uri": u}, "options": {"tabSize": 2, "insertSpaces": true}}),
+    );
+    let edits = edits.as_array().unwrap();
+    assert_eq!(edits.len(), 1);
+    std::fs::write(&path, &loose).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_dvti"))
+        .args(["fmt", path.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    assert_eq!(
+        edits[0]["newText"].as_str().unwrap(),
+        std::fs::read_to_string(&path).unwrap()
+    );
+    // Any bytes: the server answers the next request.
+    change(&mut c, &u, 5, "scenario { [[[ \u{0}\u{202e} \"unterminated");
+    let _ = c.diagnostics(&u);
+    let h = c.request("textDocument/hover", at(&u, "scenario", "scenario", 3));
+    assert!(h.is_null() || h["contents"].is_object(), "{h}");
+    c.shutdown();
+}
