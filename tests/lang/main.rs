@@ -3,6 +3,7 @@
 mod cli;
 mod diagnostics;
 mod diff;
+mod editor;
 mod effects;
 mod fuzz;
 mod lsp;
