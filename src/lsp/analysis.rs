@@ -75,8 +75,15 @@ fn convert(
         .iter()
         .filter_map(|l| related(l.span, &l.message, doc, text, ix, sources))
         .collect();
+    // A machine-applicable fix: the help's single suggestion replaces the labelled text
+    // (`did you mean `spacing`?` on an unknown name).
+    let data = here
+        .zip(d.help.as_deref().and_then(suggestion))
+        .filter(|(l, s)| text.get(l.span.start..l.span.end).is_some_and(|w| w != *s))
+        .map(|(_, s)| serde_json::json!({ "replace_with": s }));
     LspDiagnostic {
         range,
+        data,
         severity: Some(match d.severity {
             Severity::Error => DiagnosticSeverity::ERROR,
             Severity::Warning => DiagnosticSeverity::WARNING,
@@ -87,6 +94,17 @@ fn convert(
         related_information: (!related.is_empty()).then_some(related),
         ..LspDiagnostic::default()
     }
+}
+
+/// The name a `did you mean `x`?` help suggests.
+pub fn suggestion(help: &str) -> Option<&str> {
+    let rest = help.strip_prefix("did you mean `")?;
+    let name = rest.strip_suffix("`?")?;
+    (!name.is_empty()
+        && name
+            .chars()
+            .all(|c| c.is_alphanumeric() || c == '_' || c == '.'))
+    .then_some(name)
 }
 
 /// A label as related information: a location in the document or in a file on disk.

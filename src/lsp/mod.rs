@@ -10,6 +10,7 @@
 
 pub mod analysis;
 pub mod context;
+pub mod navigate;
 pub mod text;
 
 use lsp_server::{Connection, Message, Notification, Request, RequestId, Response};
@@ -17,7 +18,10 @@ use lsp_types::notification::{
     DidChangeTextDocument, DidCloseTextDocument, DidOpenTextDocument, DidSaveTextDocument,
     LogMessage, Notification as _, PublishDiagnostics,
 };
-use lsp_types::request::{Completion, Formatting, HoverRequest, Request as _};
+use lsp_types::request::{
+    CodeActionRequest, Completion, DocumentSymbolRequest, Formatting, GotoDefinition, HoverRequest,
+    Request as _,
+};
 use lsp_types::{
     CompletionOptions, CompletionResponse, Hover, HoverContents, HoverProviderCapability,
     LogMessageParams, MarkupContent, MarkupKind, MessageType, OneOf, PublishDiagnosticsParams,
@@ -38,6 +42,9 @@ pub fn capabilities() -> ServerCapabilities {
             ..CompletionOptions::default()
         }),
         document_formatting_provider: Some(OneOf::Left(true)),
+        code_action_provider: Some(lsp_types::CodeActionProviderCapability::Simple(true)),
+        document_symbol_provider: Some(OneOf::Left(true)),
+        definition_provider: Some(OneOf::Left(true)),
         ..ServerCapabilities::default()
     }
 }
@@ -50,8 +57,8 @@ pub fn run_stdio() -> Result<(), String> {
     io.join().map_err(|e| format!("dvti lsp: {e}"))
 }
 
-/// A document to check: its URI and its newest text.
-type Job = (Uri, String);
+/// A document to check: its URI, version (echoed in the diagnostics) and newest text.
+type Job = (Uri, Option<i32>, String);
 
 /// Runs the protocol on `conn`: initialize, then requests and notifications until shutdown.
 pub fn serve(conn: &Connection) -> Result<(), String> {
@@ -65,7 +72,7 @@ pub fn serve(conn: &Connection) -> Result<(), String> {
             let _ = sender.send(m);
         })
     });
-    let mut docs: BTreeMap<String, (Uri, String)> = BTreeMap::new();
+    let mut docs: Docs = BTreeMap::new();
     for msg in &conn.receiver {
         match msg {
             Message::Request(req) => {
@@ -110,15 +117,19 @@ fn log(conn: &Connection, message: &str) {
         .send(Notification::new(LogMessage::METHOD.into(), p).into());
 }
 
+/// The open documents by URI: URI, version, text.
+type Docs = BTreeMap<String, (Uri, Option<i32>, String)>;
+
 /// Keeps the open documents and queues them for checking.
-fn notified(n: Notification, docs: &mut BTreeMap<String, (Uri, String)>, jobs: &mpsc::Sender<Job>) {
+fn notified(n: Notification, docs: &mut Docs, jobs: &mpsc::Sender<Job>) {
     match n.method.as_str() {
         DidOpenTextDocument::METHOD => {
             if let Ok(p) = serde_json::from_value::<lsp_types::DidOpenTextDocumentParams>(n.params)
             {
                 let d = p.text_document;
-                docs.insert(d.uri.as_str().into(), (d.uri.clone(), d.text.clone()));
-                let _ = jobs.send((d.uri, d.text));
+                let v = Some(d.version);
+                docs.insert(d.uri.as_str().into(), (d.uri.clone(), v, d.text.clone()));
+                let _ = jobs.send((d.uri, v, d.text));
             }
         }
         DidChangeTextDocument::METHOD => {
@@ -128,8 +139,9 @@ fn notified(n: Notification, docs: &mut BTreeMap<String, (Uri, String)>, jobs: &
                 // Full sync: the last change holds the whole text.
                 if let Some(c) = p.content_changes.into_iter().last() {
                     let uri = p.text_document.uri;
-                    docs.insert(uri.as_str().into(), (uri.clone(), c.text.clone()));
-                    let _ = jobs.send((uri, c.text));
+                    let v = Some(p.text_document.version);
+                    docs.insert(uri.as_str().into(), (uri.clone(), v, c.text.clone()));
+                    let _ = jobs.send((uri, v, c.text));
                 }
             }
         }
@@ -142,10 +154,10 @@ fn notified(n: Notification, docs: &mut BTreeMap<String, (Uri, String)>, jobs: &
                     .as_ref()
                     .and_then(|s| s.file_name())
                     .map(|b| b.to_string_lossy().into_owned());
-                for (uri, text) in docs.values() {
+                for (uri, v, text) in docs.values() {
                     let imports = base.as_ref().is_some_and(|b| text.contains(b.as_str()));
                     if imports || uri.as_str() == p.text_document.uri.as_str() {
-                        let _ = jobs.send((uri.clone(), text.clone()));
+                        let _ = jobs.send((uri.clone(), *v, text.clone()));
                     }
                 }
             }
@@ -154,7 +166,7 @@ fn notified(n: Notification, docs: &mut BTreeMap<String, (Uri, String)>, jobs: &
             if let Ok(p) = serde_json::from_value::<lsp_types::DidCloseTextDocumentParams>(n.params)
             {
                 docs.remove(p.text_document.uri.as_str());
-                let _ = jobs.send((p.text_document.uri, String::new()));
+                let _ = jobs.send((p.text_document.uri, None, String::new()));
             }
         }
         _ => {}
@@ -169,7 +181,7 @@ fn check_worker(queue: &mpsc::Receiver<Job>, out: &dyn Fn(Message)) {
         while let Ok(more) = queue.try_recv() {
             pending.insert(more.0.as_str().into(), more);
         }
-        for (_, (uri, text)) in pending {
+        for (_, (uri, version, text)) in pending {
             let path = uri_path(&uri);
             let diags = catch_unwind(AssertUnwindSafe(|| {
                 if text.is_empty() {
@@ -192,7 +204,7 @@ fn check_worker(queue: &mpsc::Receiver<Job>, out: &dyn Fn(Message)) {
             let p = PublishDiagnosticsParams {
                 uri,
                 diagnostics,
-                version: None,
+                version,
             };
             out(Notification::new(PublishDiagnostics::METHOD.into(), p).into());
         }
@@ -200,9 +212,9 @@ fn check_worker(queue: &mpsc::Receiver<Job>, out: &dyn Fn(Message)) {
 }
 
 /// Answers one request from the open documents.
-fn answer(req: &Request, docs: &BTreeMap<String, (Uri, String)>) -> Response {
+fn answer(req: &Request, docs: &Docs) -> Response {
     let id = req.id.clone();
-    let doc = |uri: &Uri| docs.get(uri.as_str()).map(|(_, t)| t.as_str());
+    let doc = |uri: &Uri| docs.get(uri.as_str()).map(|(_, _, t)| t.as_str());
     match req.method.as_str() {
         HoverRequest::METHOD => {
             let Ok(p) = serde_json::from_value::<lsp_types::HoverParams>(req.params.clone()) else {
@@ -251,6 +263,36 @@ fn answer(req: &Request, docs: &BTreeMap<String, (Uri, String)>) -> Response {
             });
             // A file that does not parse is not formatted (its diagnostics say why).
             Response::new_ok(id, edits)
+        }
+        CodeActionRequest::METHOD => {
+            let Ok(p) = serde_json::from_value::<lsp_types::CodeActionParams>(req.params.clone())
+            else {
+                return bad_params(id);
+            };
+            Response::new_ok(id, navigate::code_actions(&p))
+        }
+        DocumentSymbolRequest::METHOD => {
+            let Ok(p) =
+                serde_json::from_value::<lsp_types::DocumentSymbolParams>(req.params.clone())
+            else {
+                return bad_params(id);
+            };
+            let symbols = doc(&p.text_document.uri).map(navigate::symbols);
+            Response::new_ok(id, symbols.map(lsp_types::DocumentSymbolResponse::Nested))
+        }
+        GotoDefinition::METHOD => {
+            let Ok(p) =
+                serde_json::from_value::<lsp_types::GotoDefinitionParams>(req.params.clone())
+            else {
+                return bad_params(id);
+            };
+            let pos = p.text_document_position_params;
+            let uri = pos.text_document.uri;
+            let found = doc(&uri).and_then(|t| {
+                let off = LineIndex::new(t).offset(t, pos.position);
+                navigate::definition(&uri, t, off)
+            });
+            Response::new_ok(id, found.map(lsp_types::GotoDefinitionResponse::Scalar))
         }
         _ => Response::new_err(id, -32601, format!("{} is not supported", req.method)),
     }

@@ -91,15 +91,16 @@ impl Client {
             .expect("the server answers within 60 s")
     }
 
-    /// Waits for the next diagnostics published for `uri`.
-    pub fn diagnostics(&mut self, uri: &str) -> Vec<Value> {
-        if let Some(i) = self.seen.iter().position(|n| is_diags_for(n, uri)) {
+    /// Waits for the diagnostics published for version `version` of `uri`.
+    pub fn diagnostics(&mut self, uri: &str, version: i32) -> Vec<Value> {
+        let is = |n: &Notification| is_diags_for(n, uri) && n.params["version"] == json!(version);
+        if let Some(i) = self.seen.iter().position(is) {
             let n = self.seen.remove(i);
             return n.params["diagnostics"].as_array().cloned().unwrap();
         }
         loop {
             if let Message::Notification(n) = self.recv() {
-                if is_diags_for(&n, uri) {
+                if is(&n) {
                     return n.params["diagnostics"].as_array().cloned().unwrap();
                 }
                 self.seen.push(n);
@@ -182,11 +183,11 @@ fn diagnostics_hover_completion_and_formatting_over_the_protocol() {
     let u = uri(&path);
     let mut c = Client::start();
     open(&mut c, &u, &bad);
-    let diags = c.diagnostics(&u);
+    let diags = c.diagnostics(&u, 1);
     insta::assert_snapshot!("lsp_unknown_field", summary(&diags));
     // The edit that fixes it clears the diagnostics.
     change(&mut c, &u, 2, &good);
-    assert_eq!(c.diagnostics(&u), Vec::<Value>::new());
+    assert_eq!(c.diagnostics(&u, 2), Vec::<Value>::new());
     // Hover: a field of the enclosing block, from the schema; a quantity's SI value.
     let h = c.request("textDocument/hover", at(&u, &good, "spacing = 600", 2));
     insta::assert_snapshot!("lsp_hover_field", h["contents"]["value"].as_str().unwrap());
@@ -239,10 +240,99 @@ fn diagnostics_hover_completion_and_formatting_over_the_protocol() {
         edits[0]["newText"].as_str().unwrap(),
         std::fs::read_to_string(&path).unwrap()
     );
+    // The quick fix of the unknown field: replace it with the suggestion.
+    change(&mut c, &u, 6, &bad);
+    let diags = c.diagnostics(&u, 6);
+    let unknown: Vec<Value> = diags
+        .into_iter()
+        .filter(|d| d["code"] == json!("dvti::unknown_field"))
+        .collect();
+    let actions = c.request(
+        "textDocument/codeAction",
+        json!({"textDocument": {"uri": u}, "range": unknown[0]["range"],
+               "context": {"diagnostics": unknown}}),
+    );
+    let edit = &actions[0]["edit"]["changes"][&u][0];
+    assert_eq!(actions[0]["title"], json!("Replace with `spacing`"));
+    assert_eq!(edit["newText"], json!("spacing"));
+    assert_eq!(edit["range"]["start"], json!({"line": 16, "character": 4}));
     // Any bytes: the server answers the next request.
-    change(&mut c, &u, 5, "scenario { [[[ \u{0}\u{202e} \"unterminated");
-    let _ = c.diagnostics(&u);
+    change(&mut c, &u, 7, "scenario { [[[ \u{0}\u{202e} \"unterminated");
+    assert!(!c.diagnostics(&u, 7).is_empty());
     let h = c.request("textDocument/hover", at(&u, "scenario", "scenario", 3));
     assert!(h.is_null() || h["contents"].is_object(), "{h}");
+    c.shutdown();
+}
+
+#[test]
+fn symbols_and_definitions_across_imports_and_the_stdlib() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let path = root.join("scenarios/model4_section4.dvti");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let u = uri(&path);
+    let mut c = Client::start();
+    open(&mut c, &u, &text);
+    let symbols = c.request(
+        "textDocument/documentSymbol",
+        json!({"textDocument": {"uri": u}}),
+    );
+    let names: Vec<String> = symbols
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| {
+            format!(
+                "{} {}",
+                s["detail"].as_str().unwrap(),
+                s["name"].as_str().unwrap()
+            )
+        })
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "scenario model4_2012",
+            "scenario model4_2014",
+            "scenario model4_2012_geometry_only",
+            "scenario model4_2014_geometry_only"
+        ]
+    );
+    let def = |c: &mut Client, needle: &str, extra: usize| {
+        let l = c.request("textDocument/definition", at(&u, &text, needle, extra));
+        let file = l["uri"]
+            .as_str()
+            .unwrap_or("")
+            .rsplit('/')
+            .next()
+            .unwrap_or("")
+            .to_string();
+        (file, l["range"]["start"]["line"].as_u64().unwrap_or(0) + 1)
+    };
+    let line_of = |file: &str, decl: &str| {
+        let t = std::fs::read_to_string(root.join(file)).unwrap();
+        t.lines().position(|l| l.starts_with(decl)).unwrap() as u64 + 1
+    };
+    // In the file (`extends model4_2012`), in an imported file, in the stdlib.
+    assert_eq!(
+        def(&mut c, "extends model4_2012", 10),
+        (
+            "model4_section4.dvti".into(),
+            line_of("scenarios/model4_section4.dvti", "scenario model4_2012 ")
+        )
+    );
+    assert_eq!(
+        def(&mut c, "sections.section4_inside", 12),
+        (
+            "sections.dvti".into(),
+            line_of("scenarios/sections.dvti", "track section4_inside ")
+        )
+    );
+    assert_eq!(
+        def(&mut c, "vehicle = locomotive_bobo", 12),
+        (
+            "vehicles.dvti".into(),
+            line_of("stdlib/vehicles.dvti", "vehicle locomotive_bobo ")
+        )
+    );
     c.shutdown();
 }
