@@ -26,7 +26,7 @@ use std::process::ExitCode;
 pub struct Options {
     /// Markdown instead of plain text.
     pub markdown: bool,
-    /// Exit 1 when anything differs (beyond the tolerance for bundles).
+    /// Exit 1 when the meaning differs (bundles: a result beyond the tolerance).
     pub exit_code: bool,
     /// The arguments are git's external-diff arguments.
     pub git: bool,
@@ -92,7 +92,7 @@ fn run_inner(args: &[String], opts: &Options) -> Result<bool, String> {
                 escape_line(&out.to_string_lossy())
             );
         }
-        return Ok(!d.is_empty());
+        return Ok(!d.results_within_tolerance());
     }
     let before = side(a)?;
     let after = side(b)?;

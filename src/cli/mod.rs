@@ -85,7 +85,8 @@ enum Command {
         /// Output format: `text` or `markdown` (for a pull-request comment).
         #[arg(long, default_value = "text", value_parser = ["text", "markdown"])]
         format: String,
-        /// Exit 1 when anything differs (bundles: a cell beyond the tolerance), 0 otherwise.
+        /// Exit 1 when the meaning differs (bundles: a table cell beyond the tolerance), 0
+        /// otherwise.
         #[arg(long)]
         exit_code: bool,
         /// Take git's external-diff arguments (`diff.dvti.command = dvti diff --git`).
@@ -100,6 +101,9 @@ enum Command {
         /// Bundles: absolute tolerance for a column or unit, e.g. `DLF=0.5` or `kN=0.1`.
         #[arg(long = "tol", value_name = "KEY=X", value_parser = diff::parse_tol)]
         tol: Vec<(String, f64)>,
+        /// Bundles: compare only these table columns (comma-separated), e.g. `DLF,DLF_p`.
+        #[arg(long, value_delimiter = ',', value_name = "COLUMNS")]
+        columns: Vec<String>,
         /// Bundles: write the moved cells and both bundles' figures side by side here.
         #[arg(long, value_name = "FILE.html")]
         html: Option<PathBuf>,
@@ -137,6 +141,7 @@ pub fn main() -> ExitCode {
             abs_tol,
             rel_tol,
             tol,
+            columns,
             html,
         } => diff::run(
             &sides,
@@ -148,6 +153,7 @@ pub fn main() -> ExitCode {
                     abs: abs_tol,
                     rel: rel_tol,
                     by_key: tol.into_iter().collect(),
+                    only: columns,
                 },
                 html,
             },

@@ -23,6 +23,8 @@ pub struct Tolerance {
     /// Absolute tolerances by column name or unit (`DLF` → 0.5, `kN` → 0.1): the column name
     /// wins over the unit.
     pub by_key: BTreeMap<String, f64>,
+    /// Only these columns are compared (empty: every column).
+    pub only: Vec<String>,
 }
 
 impl Tolerance {
@@ -81,14 +83,20 @@ pub struct BundleDiff {
 }
 
 impl BundleDiff {
-    /// True when nothing that matters differs (no moved cell, no changed input or stage).
+    /// True when nothing differs: no moved cell, no changed input, seed or stage.
     pub fn is_empty(&self) -> bool {
         !self.scenario_changed
             && self.inputs.is_empty()
             && self.seeds.is_empty()
             && self.stages.is_empty()
-            && self.moved.is_empty()
-            && self.other.is_empty()
+            && self.results_within_tolerance()
+    }
+
+    /// True when the results agree: no table cell moved beyond the tolerance, no row, column
+    /// or text cell differs (what `--exit-code` gates on; a changed input is reported but is
+    /// what a branch changes on purpose).
+    pub fn results_within_tolerance(&self) -> bool {
+        self.moved.is_empty() && self.other.is_empty()
     }
 }
 
@@ -249,6 +257,9 @@ fn compare_tables(
                 rb.get(j).map_or("", String::as_str),
             );
             let (column, mut unit) = split_header(h);
+            if !tol.only.is_empty() && !tol.only.contains(&column) {
+                continue;
+            }
             if unit.is_empty() {
                 if let Some(u) = unit_col(&tb).and_then(|u| rb.get(u)) {
                     unit = u.clone();

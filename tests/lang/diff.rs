@@ -217,7 +217,27 @@ fn bundles_differ_by_inputs_stages_and_moved_cells() {
     // The wheel load moves deflection and force by 1 %: within a 2 % relative tolerance.
     let (code, out, _) = dvti_in(d, &["diff", "--exit-code", "--rel-tol", "0.02", "a", "b"]);
     assert!(out.contains("0 moved beyond the tolerance"), "{out}");
-    assert_eq!(code, 1, "the stage settings still differ: {out}");
+    assert!(
+        out.contains("stages with changed settings: closed_form.table1"),
+        "{out}"
+    );
+    assert_eq!(code, 1, "the printed columns emptied: {out}");
+    // The gate on chosen columns: the changed stage is reported, the results are within.
+    let (code, out, _) = dvti_in(
+        d,
+        &[
+            "diff",
+            "--exit-code",
+            "--columns",
+            "soft pad,stiff pad",
+            "--rel-tol",
+            "0.02",
+            "a",
+            "b",
+        ],
+    );
+    assert_eq!(code, 0, "{out}");
+    assert!(out.contains("table cells: 14 compared, 0 moved"), "{out}");
     // Per-unit absolute tolerances: 0.4 kN moves beyond 0.35 kN, 0.3 kN does not.
     let (_, out, _) = dvti_in(d, &["diff", "--tol", "kN=2", "--tol", "mm=0.1", "a", "b"]);
     assert!(out.contains("0 moved beyond the tolerance"), "{out}");
