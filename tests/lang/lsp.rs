@@ -336,3 +336,101 @@ fn symbols_and_definitions_across_imports_and_the_stdlib() {
     );
     c.shutdown();
 }
+
+/// Random edits of the shipped scenarios (deletions and insertions of arbitrary characters at
+/// arbitrary places) sent to one server: every version gets its diagnostics, hover and
+/// completion anywhere get an answer, and the server shuts down cleanly at the end.
+#[test]
+fn the_server_survives_random_edits_of_the_shipped_scenarios() {
+    use proptest::prelude::*;
+    use proptest::test_runner::{Config, TestRunner};
+    use std::cell::RefCell;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let mut files: Vec<_> = std::fs::read_dir(&root)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "dvti"))
+        .collect();
+    files.sort();
+    let texts: Vec<String> = files
+        .iter()
+        .map(|p| std::fs::read_to_string(p).unwrap())
+        .collect();
+    let client = RefCell::new(Client::start());
+    let version = RefCell::new(0);
+    for (p, t) in files.iter().zip(&texts) {
+        open(&mut client.borrow_mut(), &uri(p), t);
+    }
+    let edit = (
+        any::<prop::sample::Index>(),
+        0..40usize,
+        prop::collection::vec(any::<char>(), 0..12),
+    );
+    let strategy = (
+        0..files.len(),
+        prop::collection::vec(edit, 1..6),
+        any::<prop::sample::Index>(),
+    );
+    let cases = std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|c| c.parse().ok())
+        .unwrap_or(24);
+    let mut runner = TestRunner::new(Config {
+        cases,
+        failure_persistence: None,
+        ..Config::default()
+    });
+    runner
+        .run(&strategy, |(f, edits, cursor)| {
+            let mut t = texts[f].clone();
+            for (at, del, ins) in edits {
+                let mut a = at.index(t.len() + 1);
+                while !t.is_char_boundary(a) {
+                    a -= 1;
+                }
+                let mut b = (a + del).min(t.len());
+                while !t.is_char_boundary(b) {
+                    b += 1;
+                }
+                t.replace_range(a..b, &ins.into_iter().collect::<String>());
+            }
+            let u = uri(&files[f]);
+            let mut c = client.borrow_mut();
+            let mut v = version.borrow_mut();
+            *v += 2;
+            change(&mut c, &u, *v, &t);
+            let _ = c.diagnostics(&u, *v);
+            let off = cursor.index(t.len() + 1);
+            let line = t[..t.floor_char_boundary(off)].matches('\n').count();
+            let pos =
+                json!({"textDocument": {"uri": u}, "position": {"line": line, "character": 3}});
+            let _ = c.request("textDocument/hover", pos.clone());
+            let _ = c.request("textDocument/completion", pos.clone());
+            let _ = c.request("textDocument/definition", pos);
+            Ok(())
+        })
+        .unwrap();
+    client.into_inner().shutdown();
+}
+
+/// The TextMate grammar names every block kind the language has.
+#[test]
+fn the_textmate_grammar_knows_every_block_kind() {
+    let g: Value = serde_json::from_str(
+        &std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/editors/dvti.tmLanguage.json"
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    let decl = g["repository"]["declaration"]["match"].as_str().unwrap();
+    for k in dvti::resolve::top_kinds() {
+        assert!(
+            decl.contains(&format!("|{k}|"))
+                || decl.contains(&format!("({k}|"))
+                || decl.contains(&format!("|{k})")),
+            "{k}"
+        );
+    }
+}
