@@ -236,6 +236,42 @@ pub struct Input<'a> {
     pub decl: Option<&'a str>,
 }
 
+/// One resolved value of a declaration, as an editor shows it on hover.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Resolved {
+    /// The display path (`geometry.scale_sd.sd`).
+    pub path: String,
+    /// The value in its field's unit.
+    pub value: String,
+    /// Where it comes from.
+    pub origin: Origin,
+    /// The span its origin points at (the value, or its declaration), when written.
+    pub at: Option<Span>,
+}
+
+/// Every resolved value of the declaration `name` in the checked file (the first module).
+pub fn resolved_values(checked: &Checked, name: &str) -> Vec<Resolved> {
+    let Some(m) = checked.modules.first() else {
+        return Vec::new();
+    };
+    let ds = decls(m);
+    let Some(d) = ds.iter().find(|d| d.name == name) else {
+        return Vec::new();
+    };
+    flatten(d.kind, &d.value)
+        .iter()
+        .map(|l| {
+            let (origin, at) = origin_span(d, &checked.sources, l);
+            Resolved {
+                path: leaf::display_path(&l.path),
+                value: l.show(),
+                origin,
+                at,
+            }
+        })
+        .collect()
+}
+
 /// Compares the first module of each check (the requested file) declaration by declaration;
 /// with a selected declaration on either side, only those two.
 pub fn diff_checked(before: Input<'_>, after: Input<'_>) -> Result<FileDiff, String> {
@@ -388,6 +424,11 @@ fn compare(a: &Decl<'_>, a_src: &SourceMap, b: &Decl<'_>, b_src: &SourceMap) -> 
 /// Where a leaf's value was written: the span recorded for its path or the nearest written
 /// enclosing field; a field nobody wrote shows its schema default.
 fn origin(d: &Decl<'_>, sources: &SourceMap, l: &Leaf) -> Origin {
+    origin_span(d, sources, l).0
+}
+
+/// [`origin`] with the span it names.
+fn origin_span(d: &Decl<'_>, sources: &SourceMap, l: &Leaf) -> (Origin, Option<Span>) {
     let p = span_path(&l.path);
     let outer = written_at(d.fields, &p);
     // The deepest declaration copied in whose path holds this value: where its field was
@@ -403,21 +444,27 @@ fn origin(d: &Decl<'_>, sources: &SourceMap, l: &Leaf) -> Origin {
         let written = written_at(fields, &rest);
         if written.is_none() {
             if let Some(crate::ir::schema::Need::Default { shown, .. }) = l.spec.map(|f| f.need) {
-                return Origin::Default(shown.into());
+                return (Origin::Default(shown.into()), None);
             }
         }
         let at = written.or((span.end > span.start).then_some(*span));
         if let Some(at) = at {
             let here = location(sources, at);
-            return Origin::Written(match outer {
+            let o = Origin::Written(match outer {
                 Some(o) if location(sources, o) != here => {
                     format!("{here} via {}", location(sources, o))
                 }
                 _ => here,
             });
+            return (o, Some(at));
         }
     }
-    origin_in(d, sources, l, outer)
+    let o = origin_in(d, sources, l, outer);
+    let at = match &o {
+        Origin::Written(_) => outer.or(Some(d.span)),
+        _ => None,
+    };
+    (o, at)
 }
 
 /// The span written for `path` or its nearest written prefix.

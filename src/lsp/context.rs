@@ -158,7 +158,7 @@ fn quantity_at(text: &str, offset: usize) -> Option<String> {
     let col = offset - ls;
     // Each `number unit` on the line, by the tokens a quantity is written as.
     let toks: Vec<(usize, &str)> = code
-        .split(|c: char| c == ' ' || c == ',' || c == '(' || c == ')' || c == '[' || c == ']')
+        .split([' ', ',', '(', ')', '[', ']'])
         .scan(0usize, |pos, t| {
             let start = *pos;
             *pos += t.len() + 1;

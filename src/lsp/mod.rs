@@ -221,9 +221,15 @@ fn answer(req: &Request, docs: &Docs) -> Response {
                 return bad_params(id);
             };
             let pos = p.text_document_position_params;
-            let hover = doc(&pos.text_document.uri).and_then(|t| {
+            let uri = &pos.text_document.uri;
+            let hover = doc(uri).and_then(|t| {
                 let off = LineIndex::new(t).offset(t, pos.position);
-                context::hover(t, off)
+                let schema = context::hover(t, off);
+                let resolved = navigate::provenance(uri, t, off);
+                match (schema, resolved) {
+                    (Some(a), Some(b)) => Some(format!("{a}\n{b}")),
+                    (a, b) => a.or(b),
+                }
             });
             let h = hover.map(|value| Hover {
                 contents: HoverContents::Markup(MarkupContent {

@@ -12,6 +12,9 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 /// One quick fix per diagnostic that carries a replacement (`data.replace_with`).
+// lsp-types keys `WorkspaceEdit::changes` by `Uri`, whose interior cell is a parse cache
+// that does not change its hash or equality.
+#[allow(clippy::mutable_key_type)]
 pub fn code_actions(p: &CodeActionParams) -> Vec<CodeActionOrCommand> {
     p.context
         .diagnostics
@@ -166,4 +169,68 @@ fn locate_in_file(path: &Path, name: &str) -> Option<Location> {
     let ix = LineIndex::new(&text);
     let range: Range = ix.range(&text, at, at + name.len());
     Some(Location::new(uri, range))
+}
+
+/// The resolved values of the field under `offset` in its top-level declaration: value in
+/// its unit, where it comes from (through `extends` and imports, or the schema default), and
+/// the comments written at that place (a stdlib value's `ASSUMPTION` line).
+pub fn provenance(uri: &Uri, text: &str, offset: usize) -> Option<String> {
+    let (_, _, word) = word_at(text, offset)?;
+    let word = word.rsplit('.').next()?;
+    let decl = declarations(text)
+        .into_iter()
+        .rfind(|(at, ..)| *at <= offset)
+        .map(|(_, _, n)| n)?;
+    let path = uri_path(uri);
+    let name = path
+        .as_ref()
+        .map_or_else(|| uri.as_str().to_string(), |p| p.display().to_string());
+    let checked = crate::resolve::check_source(&name, text, path.as_deref().and_then(Path::parent));
+    let values: Vec<_> = crate::diff::resolved_values(&checked, decl)
+        .into_iter()
+        .filter(|r| {
+            r.path == word
+                || r.path.starts_with(&format!("{word}."))
+                || r.path.ends_with(&format!(".{word}"))
+        })
+        .collect();
+    if values.is_empty() {
+        return None;
+    }
+    let mut s = format!("**resolved in `{decl}`**\n");
+    for r in values.iter().take(8) {
+        s.push_str(&format!(
+            "\n- `{}` = {} — from {}",
+            r.path,
+            r.value,
+            r.origin.show()
+        ));
+        if let Some(c) = r.at.and_then(|at| comments_at(&checked.sources, at)) {
+            s.push_str(&format!("\n\n  > {}", c.replace('\n', "\n  > ")));
+        }
+    }
+    if values.len() > 8 {
+        s.push_str(&format!("\n- … and {} more", values.len() - 8));
+    }
+    Some(s)
+}
+
+/// The comment lines just above the line of `at` and its trailing comment.
+fn comments_at(sources: &crate::diag::SourceMap, at: crate::syntax::Span) -> Option<String> {
+    let f = sources.get(at.file)?;
+    let (line, _) = sources.line_col(at.file, at.start);
+    let lines: Vec<&str> = f.text.lines().collect();
+    let here = lines.get(line.checked_sub(1)?)?;
+    let mut out: Vec<String> = Vec::new();
+    let mut i = line.checked_sub(1)?;
+    while i > 0 {
+        let l = lines.get(i - 1)?.trim();
+        let Some(c) = l.strip_prefix("//") else { break };
+        out.insert(0, c.trim().to_string());
+        i -= 1;
+    }
+    if let Some((_, c)) = here.split_once("//") {
+        out.push(c.trim().to_string());
+    }
+    (!out.is_empty()).then(|| out.join("\n"))
 }

@@ -312,6 +312,17 @@ fn symbols_and_definitions_across_imports_and_the_stdlib() {
         let t = std::fs::read_to_string(root.join(file)).unwrap();
         t.lines().position(|l| l.starts_with(decl)).unwrap() as u64 + 1
     };
+    // Hover on a field: the schema, and the resolved value with where it comes from (the
+    // stdlib line and its comment, reached through the scenario's field).
+    let h = c.request(
+        "textDocument/hover",
+        at(&u, &text, "wheel_load = dissertation", 3),
+    );
+    let h = h["contents"]["value"].as_str().unwrap().to_string();
+    // Paths relative to the checkout, wherever it is.
+    let resolved =
+        h[h.find("**resolved in").unwrap()..].replace(&format!("{}/", root.display()), "");
+    insta::assert_snapshot!("lsp_hover_provenance", resolved);
     // In the file (`extends model4_2012`), in an imported file, in the stdlib.
     assert_eq!(
         def(&mut c, "extends model4_2012", 10),
