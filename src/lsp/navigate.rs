@@ -197,13 +197,22 @@ pub fn provenance(uri: &Uri, text: &str, offset: usize) -> Option<String> {
     if values.is_empty() {
         return None;
     }
+    // Files beside the document are named without its folder.
+    let dir = path
+        .as_deref()
+        .and_then(Path::parent)
+        .map(|d| format!("{}/", d.display()));
+    let short = |o: String| match &dir {
+        Some(d) => o.replace(d.as_str(), ""),
+        None => o,
+    };
     let mut s = format!("**resolved in `{decl}`**\n");
     for r in values.iter().take(8) {
         s.push_str(&format!(
             "\n- `{}` = {} — from {}",
             r.path,
             r.value,
-            r.origin.show()
+            short(r.origin.show())
         ));
         if let Some(c) = r.at.and_then(|at| comments_at(&checked.sources, at)) {
             s.push_str(&format!("\n\n  > {}", c.replace('\n', "\n  > ")));
