@@ -196,6 +196,9 @@ pub fn completion(text: &str, offset: usize) -> Vec<CompletionItem> {
     if let Some(rest) = before.strip_prefix("use stdlib.") {
         return stdlib_items(rest);
     }
+    if let Some(items) = value_items(text, offset, before) {
+        return items;
+    }
     match enclosing_kind(text, offset).and_then(|k| schema::of(&k)) {
         Some(b) => b
             .fields
@@ -220,6 +223,55 @@ pub fn completion(text: &str, offset: usize) -> Vec<CompletionItem> {
                 ..CompletionItem::default()
             })
             .collect(),
+    }
+}
+
+/// After `field = ` (or inside its list): the names a symbol field takes; after
+/// `field = 12 `: the units of the field's dimension (its example's unit first).
+fn value_items(text: &str, offset: usize, before: &str) -> Option<Vec<CompletionItem>> {
+    let (field, value) = before.rsplit_once('=')?;
+    let field = field.trim().rsplit(|c: char| !is_ident(c)).next()?;
+    let b = schema::of(&enclosing_kind(text, offset)?)?;
+    let f = b.field(field)?;
+    let item = |label: String, kind: CompletionItemKind, detail: &str| CompletionItem {
+        label,
+        kind: Some(kind),
+        detail: Some(detail.to_string()),
+        ..CompletionItem::default()
+    };
+    match f.kind {
+        Kind::Symbol(names) => Some(
+            names
+                .iter()
+                .map(|n| item((*n).to_string(), CompletionItemKind::ENUM_MEMBER, f.doc))
+                .collect(),
+        ),
+        Kind::Quantity { dim, .. } => {
+            let last = value.trim_end().rsplit([' ', '[', ',', '(']).next()?;
+            last.parse::<f64>().ok()?;
+            if !value.ends_with(' ') {
+                return None;
+            }
+            let mut units: Vec<String> = Vec::new();
+            let (shown, _) = crate::diff::leaf::display_unit(f);
+            if !shown.is_empty() {
+                units.push(shown);
+            }
+            let si = dim.si_unit();
+            let si = [si.as_str()];
+            for u in crate::units::unit_symbols().into_iter().chain(si) {
+                if parse_unit(u).is_ok_and(|(_, d)| d == dim) && !units.iter().any(|x| x == u) {
+                    units.push(u.to_string());
+                }
+            }
+            Some(
+                units
+                    .into_iter()
+                    .map(|u| item(u, CompletionItemKind::UNIT, &dim.describe()))
+                    .collect(),
+            )
+        }
+        _ => None,
     }
 }
 
@@ -288,5 +340,17 @@ mod tests {
         assert_eq!(word_at(t, at("odulus")).map(|w| w.2), Some("modulus"));
         let h = hover(t, at("wheel_load = 1 kN") + 15).unwrap();
         assert!(h.contains("1000 N"), "{h}");
+        let labels = |t: &str| -> Vec<String> {
+            completion(t, t.len())
+                .into_iter()
+                .map(|i| i.label)
+                .collect()
+        };
+        let s = "scenario s {\n  speed = 160 ";
+        assert_eq!(labels(s), ["km/h", "m/s"]);
+        let s = "scenario s {\n  reports = [esd, ";
+        assert!(labels(s).contains(&"wheel_load_statistics".to_string()));
+        let s = "scenario s {\n  track_solver = ";
+        assert_eq!(labels(s), ["modal", "direct"]);
     }
 }
