@@ -12,6 +12,7 @@ pub mod analysis;
 pub mod context;
 pub mod navigate;
 pub mod text;
+pub mod tokens;
 
 use lsp_server::{Connection, Message, Notification, Request, RequestId, Response};
 use lsp_types::notification::{
@@ -45,6 +46,15 @@ pub fn capabilities() -> ServerCapabilities {
         code_action_provider: Some(lsp_types::CodeActionProviderCapability::Simple(true)),
         document_symbol_provider: Some(OneOf::Left(true)),
         definition_provider: Some(OneOf::Left(true)),
+        semantic_tokens_provider: Some(
+            lsp_types::SemanticTokensServerCapabilities::SemanticTokensOptions(
+                lsp_types::SemanticTokensOptions {
+                    legend: tokens::legend(),
+                    full: Some(lsp_types::SemanticTokensFullOptions::Bool(true)),
+                    ..lsp_types::SemanticTokensOptions::default()
+                },
+            ),
+        ),
         ..ServerCapabilities::default()
     }
 }
@@ -299,6 +309,20 @@ fn answer(req: &Request, docs: &Docs) -> Response {
                 navigate::definition(&uri, t, off)
             });
             Response::new_ok(id, found.map(lsp_types::GotoDefinitionResponse::Scalar))
+        }
+        lsp_types::request::SemanticTokensFullRequest::METHOD => {
+            let Ok(p) =
+                serde_json::from_value::<lsp_types::SemanticTokensParams>(req.params.clone())
+            else {
+                return bad_params(id);
+            };
+            let data = doc(&p.text_document.uri).map(|t| {
+                lsp_types::SemanticTokensResult::Tokens(lsp_types::SemanticTokens {
+                    result_id: None,
+                    data: tokens::tokens(t),
+                })
+            });
+            Response::new_ok(id, data)
         }
         _ => Response::new_err(id, -32601, format!("{} is not supported", req.method)),
     }

@@ -256,6 +256,24 @@ fn diagnostics_hover_completion_and_formatting_over_the_protocol() {
     assert_eq!(actions[0]["title"], json!("Replace with `spacing`"));
     assert_eq!(edit["newText"], json!("spacing"));
     assert_eq!(edit["range"]["start"], json!({"line": 16, "character": 4}));
+    // Semantic tokens: five numbers per token, the first a comment on line 0.
+    change(&mut c, &u, 8, &good);
+    let toks = c.request(
+        "textDocument/semanticTokens/full",
+        json!({"textDocument": {"uri": u}}),
+    );
+    let data = toks["data"].as_array().unwrap();
+    assert!(data.len() > 100 && data.len() % 5 == 0, "{toks}");
+    assert_eq!(
+        data[..5],
+        [
+            json!(0),
+            json!(0),
+            json!(good.lines().next().unwrap().chars().count()),
+            json!(0),
+            json!(0)
+        ]
+    );
     // Any bytes: the server answers the next request.
     change(&mut c, &u, 7, "scenario { [[[ \u{0}\u{202e} \"unterminated");
     assert!(!c.diagnostics(&u, 7).is_empty());
@@ -418,6 +436,11 @@ fn the_server_survives_random_edits_of_the_shipped_scenarios() {
             let _ = c.request("textDocument/hover", pos.clone());
             let _ = c.request("textDocument/completion", pos.clone());
             let _ = c.request("textDocument/definition", pos);
+            let toks = c.request(
+                "textDocument/semanticTokens/full",
+                json!({"textDocument": {"uri": u}}),
+            );
+            prop_assert_eq!(toks["data"].as_array().map_or(1, |d| d.len() % 5), 0);
             Ok(())
         })
         .unwrap();

@@ -24,4 +24,7 @@ if #lines == 0 then
 end
 vim.fn.writefile(lines, out)
 vim.lsp.stop_client(client)
+vim.wait(5000, function()
+  return vim.lsp.client_is_stopped(client)
+end, 50)
 vim.cmd("qa!")
