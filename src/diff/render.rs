@@ -28,8 +28,9 @@ fn summary_line(d: &FileDiff) -> String {
     if !d.text_changed {
         format!("no change: the files are identical ({n} {decls})")
     } else {
+        let verb = if n == 1 { "resolves" } else { "resolve" };
         format!(
-            "no change in meaning: only formatting or comments differ ({n} {decls} resolve identically)"
+            "no change in meaning: only formatting or comments differ ({n} {decls} {verb} identically)"
         )
     }
 }

@@ -86,7 +86,6 @@ fn reformat_rename_and_change() {
         out,
         "dvti diff a.dvti → b.dvti\nno change in meaning: only formatting or comments differ \
          (1 declaration resolves identically)\n"
-            .replace("declaration resolves", "declaration resolve"),
     );
     // Renamed, same content: matched by content.
     std::fs::write(
