@@ -2,7 +2,10 @@
 
 mod cli;
 mod diagnostics;
+mod diff;
+mod editor;
 mod effects;
 mod fuzz;
+mod lsp;
 mod resolve;
 mod syntax;
