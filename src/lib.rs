@@ -37,6 +37,7 @@ pub mod ir;
 pub mod plan;
 pub mod report;
 pub mod resolve;
+pub mod scale;
 pub mod syntax;
 pub mod units;
 

@@ -9,6 +9,7 @@ mod check;
 mod explain;
 mod fmt;
 mod run;
+mod scale;
 mod signals;
 
 pub use run::render_exec_error;
@@ -52,6 +53,26 @@ enum Command {
         /// Memory the run may use, e.g. `16GiB` (default: half of this machine's memory).
         #[arg(long, value_name = "SIZE")]
         max_memory: Option<String>,
+        /// A stage cache: results found there are read, not recomputed; results computed
+        /// are stored there (created if absent; off by default).
+        #[arg(long, value_name = "DIR")]
+        cache: Option<PathBuf>,
+        /// Run only shard I of N (0 ≤ I < N) and write a shard bundle for `dvti merge`
+        /// (default --out: `out/<stem>.shard-I-of-N`).
+        #[arg(long, value_name = "I/N")]
+        shard: Option<String>,
+    },
+    /// Assemble the report bundle of a scenario from its shard bundles (every shard of one
+    /// `--shard I/N` split), computing only what no shard stored.
+    Merge {
+        /// Where the bundle goes.
+        out: PathBuf,
+        /// The shard bundles.
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+        /// A stage cache to read and fill as well.
+        #[arg(long, value_name = "DIR")]
+        cache: Option<PathBuf>,
     },
     /// Close the loop with measured data: run the file's `loop` blocks (base model fit,
     /// residual structure tests, candidate effects chosen by held-out error and BIC) and
@@ -83,7 +104,16 @@ pub fn main() -> ExitCode {
             file,
             out,
             max_memory,
-        } => run::run(&file, out.as_deref(), max_memory.as_deref(), run::Mode::Run),
+            cache,
+            shard,
+        } => run::run(
+            &file,
+            out.as_deref(),
+            max_memory.as_deref(),
+            run::Mode::Run,
+            &run::Scale { cache, shard },
+        ),
+        Command::Merge { out, shards, cache } => scale::merge(&out, &shards, cache.as_deref()),
         Command::Loop {
             file,
             out,
@@ -93,6 +123,7 @@ pub fn main() -> ExitCode {
             out.as_deref(),
             max_memory.as_deref(),
             run::Mode::Loop,
+            &run::Scale::default(),
         ),
         Command::Explain { file } => explain::run(&file),
     }

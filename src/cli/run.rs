@@ -13,7 +13,8 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-fn color() -> bool {
+/// True when stderr is a terminal that takes colour.
+pub fn color() -> bool {
     std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none()
 }
 
@@ -79,8 +80,23 @@ pub fn budget(max_memory: Option<&str>) -> Result<crate::exec::budget::Budget, S
     }
 }
 
+/// How a run may scale: a stage cache and a shard of the graph (`dvti run` only).
+#[derive(Debug, Default)]
+pub struct Scale {
+    /// `--cache DIR`.
+    pub cache: Option<PathBuf>,
+    /// `--shard I/N`.
+    pub shard: Option<String>,
+}
+
 /// Runs `dvti run` or `dvti loop`.
-pub fn run(file: &Path, out: Option<&Path>, max_memory: Option<&str>, mode: Mode) -> ExitCode {
+pub fn run(
+    file: &Path,
+    out: Option<&Path>,
+    max_memory: Option<&str>,
+    mode: Mode,
+    scale: &Scale,
+) -> ExitCode {
     let cmd = match mode {
         Mode::Run => "dvti run",
         Mode::Loop => "dvti loop",
@@ -145,6 +161,21 @@ pub fn run(file: &Path, out: Option<&Path>, max_memory: Option<&str>, mode: Mode
         eprintln!("{cmd}: nothing was run");
         return ExitCode::FAILURE;
     }
+    let opened = match super::scale::open_scale(scale, color) {
+        Ok(o) => o,
+        Err(code) => return code,
+    };
+    if let Some(shard) = opened.shard {
+        let job = super::scale::ShardJob {
+            file,
+            sources: &checked.sources,
+            graph: &graph,
+            shard,
+            cache: opened.cache.as_ref(),
+            out,
+        };
+        return super::scale::run_shard(&job, color);
+    }
     let out = out.map_or_else(|| default_out(file), Path::to_path_buf);
     // Refuse an output that cannot be replaced before the work, not after it.
     if let Err(e) = check_output(&out) {
@@ -152,7 +183,17 @@ pub fn run(file: &Path, out: Option<&Path>, max_memory: Option<&str>, mode: Mode
         eprintln!("{cmd}: nothing was run");
         return ExitCode::FAILURE;
     }
-    let mut bundle = match build_graph_bundle(module, &text, &graph) {
+    let key = crate::scale::sources_key(&checked.sources);
+    let built = match &opened.cache {
+        None => build_graph_bundle(module, &text, &graph),
+        Some(c) => crate::scale::build_bundle(module, &text, &graph, &key, Some(c), &[]).map(
+            |(b, done)| {
+                super::scale::report_reuse(cmd, &graph, &done);
+                b
+            },
+        ),
+    };
+    let mut bundle = match built {
         Ok(b) => {
             // The stages' warnings, as `dvti check` prints its own (also in the report).
             let warnings: Vec<_> = b

@@ -29,6 +29,7 @@ pub mod inputs;
 pub mod progress;
 pub mod runner;
 pub mod stiffness;
+pub mod stored;
 
 mod error;
 pub mod fields;
@@ -50,6 +51,18 @@ impl Runtime for Exec {
     type Error = ExecError;
     type Env = estimate::Env;
     type Estimate = estimate::Estimate;
+
+    fn encode_ctx(ctx: &StageCtx) -> Option<Vec<u8>> {
+        stored::encode_ctx(ctx)
+    }
+
+    fn decode_ctx(bytes: &[u8]) -> Option<StageCtx> {
+        stored::decode_ctx(bytes)
+    }
+
+    fn ctx_has_spans(ctx: &StageCtx) -> bool {
+        !ctx.warnings.is_empty()
+    }
 }
 
 /// A stage graph of dvti's stages.

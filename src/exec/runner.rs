@@ -34,6 +34,11 @@ impl Observer<Exec> for Shown {
 
 /// Runs every stage of `g` (named `name` in the progress), collecting by stage id.
 pub fn run(g: &Graph, name: &str) -> Result<Done, ExecError> {
+    run_with(g, name, &crate::plan::Options::default())
+}
+
+/// [`run`], reusing and storing stage results as `opts` says ([`crate::plan::run_with`]).
+pub fn run_with(g: &Graph, name: &str, opts: &crate::plan::Options<'_>) -> Result<Done, ExecError> {
     // Sequential dense kernels: bit-identical results regardless of thread scheduling.
     faer::set_global_parallelism(faer::Par::Seq);
     let sims = g.stages().filter(|s| s.tag == "simulate").count() as u64;
@@ -41,5 +46,5 @@ pub fn run(g: &Graph, name: &str) -> Result<Done, ExecError> {
     let observer = Shown {
         sweep: sweep.as_ref().map(Progress::handle).unwrap_or_default(),
     };
-    crate::plan::run(g, &observer)
+    crate::plan::run_with(g, &observer, opts)
 }

@@ -9,7 +9,7 @@ use crate::units::Dim;
 use serde::Serialize;
 
 /// Which of the dissertation's models a scenario runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 pub enum Model {
     /// Model 1: static FEM of the track (and calibration against Benkelman data).
     Static,
@@ -81,7 +81,7 @@ crate::symbols!(Model {
 });
 
 /// How the track's dynamics are integrated in flexible and quasi-static runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 pub enum TrackSolver {
     /// Modes of the condensed FEM track with residual flexibility (the dissertation's Model 3/4).
     Modal,
@@ -96,7 +96,7 @@ crate::symbols!(TrackSolver {
 });
 
 /// Which FEM dofs the modal track keeps as masters before its eigenmodes are taken.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 pub enum TrackCondensation {
     /// One master per seat (the dissertation, §5.4): the sleeper follows the rail statically.
     Seats,
@@ -113,7 +113,7 @@ crate::symbols!(TrackCondensation {
 });
 
 /// Where the track's damping comes from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 pub enum TrackDamping {
     /// One modal damping ratio for every mode (`modal_damping`; modal solver only).
     Modal,

@@ -27,6 +27,26 @@ pub trait Runtime: 'static {
     type Env: ?Sized + Sync;
     /// The cost of a stage, known before it runs.
     type Estimate;
+
+    /// Serialises a stage's record for a [`super::Store`] (`None`: it cannot be stored, and
+    /// the stage always runs).
+    fn encode_ctx(ctx: &Self::Ctx) -> Option<Vec<u8>> {
+        let _ = ctx;
+        None
+    }
+
+    /// Reads back what [`Runtime::encode_ctx`] wrote (`None`: not a record of this runtime).
+    fn decode_ctx(bytes: &[u8]) -> Option<Self::Ctx> {
+        let _ = bytes;
+        None
+    }
+
+    /// True when the record points into the source text (warnings with spans): such a
+    /// record is reused only with the same sources.
+    fn ctx_has_spans(ctx: &Self::Ctx) -> bool {
+        let _ = ctx;
+        false
+    }
 }
 
 /// A typed reference to the output of a stage of a graph: the stage's id and its output type.
@@ -104,6 +124,20 @@ pub trait Stage<R: Runtime>: Send + Sync + 'static {
 
     /// What the stage will cost, from its own values, before anything runs.
     fn estimate(&self, env: &R::Env) -> R::Estimate;
+
+    /// Serialises the output for a [`super::Store`], every value exactly (`None`, the
+    /// default: the output is not stored, and the stage runs whenever its output is read).
+    fn encode(&self, out: &Self::Output) -> Option<Vec<u8>> {
+        let _ = out;
+        None
+    }
+
+    /// Reads back what [`Stage::encode`] wrote (`None` when the bytes are not such an output:
+    /// the stage then runs).
+    fn decode(&self, bytes: &[u8]) -> Option<Self::Output> {
+        let _ = bytes;
+        None
+    }
 }
 
 /// The type-erased output of a stage.
@@ -137,6 +171,8 @@ impl<'a> Outputs<'a> {
 trait Node<R: Runtime>: Send + Sync {
     fn run_erased(&self, inputs: &Outputs<'_>, ctx: &mut R::Ctx) -> Result<Erased, R::Error>;
     fn estimate_erased(&self, env: &R::Env) -> R::Estimate;
+    fn encode_erased(&self, out: &Erased) -> Option<Vec<u8>>;
+    fn decode_erased(&self, bytes: &[u8]) -> Option<Erased>;
 }
 
 impl<R: Runtime, S: Stage<R>> Node<R> for S {
@@ -147,6 +183,15 @@ impl<R: Runtime, S: Stage<R>> Node<R> for S {
 
     fn estimate_erased(&self, env: &R::Env) -> R::Estimate {
         self.estimate(env)
+    }
+
+    fn encode_erased(&self, out: &Erased) -> Option<Vec<u8>> {
+        self.encode(out.downcast_ref::<S::Output>()?)
+    }
+
+    fn decode_erased(&self, bytes: &[u8]) -> Option<Erased> {
+        let out: Erased = Arc::new(self.decode(bytes)?);
+        Some(out)
     }
 }
 
@@ -275,6 +320,26 @@ impl<R: Runtime> Graph<R> {
         self.entries
             .get(id)
             .map(|e| e.node.run_erased(outputs, ctx))
+    }
+
+    /// Stage `id`'s output serialised for a store (`None`: not stored).
+    pub(crate) fn encode(&self, id: StageId, out: &Erased) -> Option<Vec<u8>> {
+        self.entries.get(id)?.node.encode_erased(out)
+    }
+
+    /// Stage `id`'s output read back from a store.
+    pub(crate) fn decode(&self, id: StageId, bytes: &[u8]) -> Option<Erased> {
+        self.entries.get(id)?.node.decode_erased(bytes)
+    }
+
+    /// A fingerprint of the whole graph: the sha256 of every stage's hash in order (two
+    /// graphs with the same fingerprint compute the same things in the same order).
+    pub fn fingerprint(&self) -> String {
+        let mut h = StageHasher::new("graph");
+        for e in &self.entries {
+            h.text(&e.info.hash);
+        }
+        h.finish()
     }
 
     /// `roots` and every stage they depend on, directly or not, in id order.

@@ -15,10 +15,10 @@
 
 use crate::cosim::{CosimOutput, WheelHistory};
 use crate::error::{param, positive, DynError, DynResult};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// What the maximum of the DLF is divided by.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum DlfDefinition {
     /// DLF = max/mean − 1, the mean of the evaluated record: the dissertation's arithmetic
@@ -54,7 +54,7 @@ pub fn dlf_percent(value: f64, base: f64) -> f64 {
 }
 
 /// Parameters of [`wheel_statistics`].
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PostParams {
     /// Samples before this run coordinate of the vehicle reference are skipped (m), to drop
     /// the start transient. Default: no skip (−∞).
@@ -112,7 +112,7 @@ impl PostParams {
 }
 
 /// Statistics of one wheel (forces in N, CV and DLF in %).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct WheelStatistics {
     /// Wheel name.
     pub wheel: String,

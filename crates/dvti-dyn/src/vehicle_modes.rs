@@ -18,10 +18,10 @@ use crate::contact::{Hertz, WheelProfile};
 use crate::error::{DynError, DynResult};
 use crate::vehicle::{BodyKind, DofKind, Vehicle, VehicleSystem, GRAVITY};
 use faer::{Mat, Side};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// How the wheelsets are supported for the modal analysis.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 pub enum ModalSupport {
     /// Wheelset dofs removed (held fixed on rigid rails).
     #[default]
@@ -32,7 +32,7 @@ pub enum ModalSupport {
 }
 
 /// Parameters of [`vehicle_modes`].
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 pub struct ModesParams {
     /// Wheelset support. Default: fixed wheelsets.
     pub support: ModalSupport,
@@ -46,7 +46,7 @@ impl ModesParams {
 }
 
 /// One undamped mode.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct UndampedMode {
     /// Natural frequency (Hz).
     pub frequency_hz: f64,
@@ -63,7 +63,7 @@ pub struct UndampedMode {
 }
 
 /// One damped (complex) mode.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DampedMode {
     /// Natural frequency |λ|/2π (Hz), what multibody tools list as the eigenfrequency.
     pub frequency_hz: f64,
@@ -82,7 +82,7 @@ pub struct DampedMode {
 }
 
 /// Result of [`vehicle_modes`].
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct VehicleModes {
     /// Support used.
     pub support: ModalSupport,
@@ -97,7 +97,7 @@ pub struct VehicleModes {
 }
 
 /// Size counters of [`vehicle_modes`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 pub struct ModesStats {
     /// Free second-order dofs.
     pub free_dofs: usize,

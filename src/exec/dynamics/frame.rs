@@ -22,7 +22,7 @@ use crate::exec::{need, Exec, ExecError, StageCtx};
 use crate::ir;
 use crate::plan::{Handle, Outputs, Stage, StageHasher, StageId};
 use crate::syntax::Span;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Distance the end wheels keep from the ends of the geometry profile, m.
 pub const LEAD: f64 = 1.0;
@@ -38,7 +38,7 @@ pub const SKIP_END_M: f64 = 5.0;
 pub const SKIP_END_S: f64 = 0.2;
 
 /// The frame of one run (m, run coordinates of the vehicle reference unless stated).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct RunFrame {
     /// Speed, m/s.
     pub speed: f64,
@@ -215,7 +215,7 @@ pub fn frame_of_spec(
 }
 
 /// Where a run's geometry lies, as planned.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum PlannedGeometry {
     /// The run has no geometry.
     None,

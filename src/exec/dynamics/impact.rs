@@ -20,7 +20,7 @@ use crate::ir::{self, TrackCondensation as Tc, TrackDamping, TrackSolver};
 use crate::plan::{Handle, Outputs, Stage, StageHasher, StageId};
 use crate::syntax::Span;
 use dvti_dyn::simulate;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use std::sync::Arc;
 
@@ -37,7 +37,7 @@ const IMPACTS: usize = 4;
 const AFTER: f64 = 0.3;
 
 /// One rung of the ladder.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Rung {
     /// What the track model is, in words.
     pub label: String,
@@ -56,7 +56,7 @@ pub struct Rung {
 }
 
 /// The ladder's results.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ImpactConvergence {
     /// The flat's wheel.
     pub wheel: String,

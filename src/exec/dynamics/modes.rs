@@ -8,7 +8,7 @@ use crate::ir;
 use crate::plan::{Outputs, Stage, StageHasher, StageId};
 use crate::syntax::Span;
 use dvti_dyn::{vehicle_modes, DofKind, ModesParams, ModesStats, VehicleModes};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// One row of the dissertation's Table 33 (SIMPACK, rigid track).
 struct Table33 {
@@ -53,7 +53,7 @@ const TABLE33: [Table33; 4] = [
 ];
 
 /// One Table 33 motion: ours beside the dissertation's.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ModeRow {
     /// Motion as in Table 33.
     pub motion: String,
@@ -78,7 +78,7 @@ pub struct ModeRow {
 }
 
 /// The stage's result.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct VehicleModesResult {
     /// Vehicle name.
     pub vehicle: String,
@@ -216,5 +216,13 @@ impl Stage<Exec> for VehicleModesStage {
 
     fn estimate(&self, _: &Env) -> Estimate {
         estimate::small(&self.label(), self.vehicle.span)
+    }
+
+    fn encode(&self, out: &VehicleModesResult) -> Option<Vec<u8>> {
+        crate::exec::stored::to_bytes(out)
+    }
+
+    fn decode(&self, bytes: &[u8]) -> Option<VehicleModesResult> {
+        crate::exec::stored::from_bytes(bytes)
     }
 }

@@ -15,7 +15,7 @@
 //!   [`PERCENTILE`] quantile over the same base is reported beside it (the percentile option).
 
 use dvti_signal::{design, filtfilt, ButterworthSpec, Detrend, FilterKind, FiltfiltParams};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Logarithmic bands per decade of the plotted spectra.
 pub const BANDS_PER_DECADE: f64 = 40.0;
@@ -25,7 +25,7 @@ pub const HISTOGRAM_BIN_KN: f64 = 2.5;
 pub const PERCENTILE: f64 = 0.9985;
 
 /// A spectrum on (possibly banded) frequencies.
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Spectrum {
     /// Frequencies (band centres, geometric), Hz.
     pub frequency_hz: Vec<f64>,
@@ -58,7 +58,7 @@ impl Spectrum {
 }
 
 /// A statistical frequency distribution.
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Distribution {
     /// Bin edges, kN.
     pub edges_kn: Vec<f64>,

@@ -6,10 +6,10 @@ use super::frame::RunFrame;
 use super::post::{Distribution, Spectrum};
 use crate::ir;
 use dvti_dyn::{ContactLoss, CosimStats, DlfDefinition, WheelStatistics, GRAVITY};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Rail deflection at one point of the track.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DeflectionPoint {
     /// Run coordinate, m.
     pub x: f64,
@@ -18,7 +18,7 @@ pub struct DeflectionPoint {
 }
 
 /// Vertical acceleration of one body centre over the evaluation window (unfiltered).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AccelerationSummary {
     /// Body.
     pub body: String,
@@ -29,7 +29,7 @@ pub struct AccelerationSummary {
 }
 
 /// A post-processed run.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SimulationResult {
     /// Scenario name.
     pub scenario: String,
@@ -113,7 +113,7 @@ pub struct SimulationResult {
 }
 
 /// What a run used of its modal track.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrackInfo {
     /// IR track name.
     pub name: String,

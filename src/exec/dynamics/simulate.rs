@@ -173,6 +173,14 @@ impl Stage<Exec> for SimulateStage {
         run(sc, &setup, self.keep_signals, ctx)
     }
 
+    fn encode(&self, out: &SimulationResult) -> Option<Vec<u8>> {
+        crate::exec::stored::encode_simulation(out)
+    }
+
+    fn decode(&self, bytes: &[u8]) -> Option<SimulationResult> {
+        crate::exec::stored::decode_simulation(bytes)
+    }
+
     fn estimate(&self, env: &Env) -> Estimate {
         let sc = self.scenario.as_ref();
         estimate::simulate(

@@ -75,7 +75,7 @@ pub struct BuiltTrack {
 
 /// The track-dynamics settings of a run: what a TrackModes stage builds, and what runs that
 /// share one must agree on.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct TrackSettings {
     /// Modal or direct.
     pub solver: ir::TrackSolver,

@@ -23,7 +23,7 @@ use dvti_dyn::{Attachment, Body, Contact, DynError, Element, ElementLaw, WheelPr
 const WHEEL_DY: f64 = 0.75;
 
 /// What a body is for the Table 33 comparison.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Role {
     /// A rigid body that carries no wheelset (the car body).
     CarBody,

@@ -14,7 +14,7 @@ use serde::Serialize;
 const GRID_TOL: f64 = 1e-9;
 
 /// A profile's grid: first sample, step and sample count.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct Grid {
     /// Position of the first sample, m.
     pub start_m: f64,

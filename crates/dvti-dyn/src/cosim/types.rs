@@ -4,12 +4,12 @@ use crate::contact::WheelProfile;
 use crate::error::{non_negative, param, positive, DynError, DynResult};
 use crate::track_dyn::TrackModel;
 use crate::vehicle::{BodyKind, Vehicle};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
 /// A sampled vertical irregularity of one rail in run coordinates: `values[i]` at
 /// x0 + i·step, linear in between. Positive **downward** (a dip is positive), in m.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Profile {
     /// Position of the first sample (m).
     pub x0: f64,
@@ -76,7 +76,7 @@ impl Profile {
 /// by track position. `values[i]` at travelled distance i·step, linear in between, 0 beyond
 /// the last sample (and before the first). Positive **downward** like [`Profile`] (a flat
 /// lowers the wheel centre), in m. It adds to the rail irregularity under that wheel only.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct WheelExcitation {
     /// Contact name as in `Vehicle::contacts()` (e.g. "ws1.right").
     pub wheel: String,
@@ -132,7 +132,7 @@ pub struct RailInput {
 }
 
 /// A point of a body whose vertical acceleration is recorded.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct BodyPoint {
     /// Body index.
     pub body: usize,
@@ -141,7 +141,7 @@ pub struct BodyPoint {
 }
 
 /// A fixed point of a rail whose deflection is recorded.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct RailPointRequest {
     /// Rail index.
     pub rail: usize,
@@ -150,7 +150,7 @@ pub struct RailPointRequest {
 }
 
 /// Dynamic time integration or quasi-static sequence of equilibria.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 pub enum RunKind {
     /// Time integration at `speed`.
     #[default]
@@ -164,7 +164,7 @@ pub enum RunKind {
 }
 
 /// Parameters of [`simulate`].
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CosimParams {
     /// Vehicle speed (m/s), > 0.
     pub speed: f64,
@@ -314,7 +314,7 @@ impl CosimParams {
 }
 
 /// Force history of one wheel.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct WheelHistory {
     /// Wheel name.
     pub name: String,
@@ -331,7 +331,7 @@ pub struct WheelHistory {
 }
 
 /// Deflection history of one rail point.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DeflectionHistory {
     /// Rail index.
     pub rail: usize,
@@ -342,7 +342,7 @@ pub struct DeflectionHistory {
 }
 
 /// Acceleration history of one body point.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AccelerationHistory {
     /// Body name.
     pub body: String,
@@ -353,7 +353,7 @@ pub struct AccelerationHistory {
 }
 
 /// A wheel off the rail for longer than the threshold.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ContactLoss {
     /// Wheel name.
     pub wheel: String,
@@ -366,7 +366,7 @@ pub struct ContactLoss {
 }
 
 /// Non-fatal findings.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Warning {
     /// The speed is at or above the track's critical speed.
     CriticalSpeed {
@@ -382,7 +382,7 @@ pub enum Warning {
 }
 
 /// Result of [`simulate`].
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CosimOutput {
     /// Time of each record (s).
     pub time: Vec<f64>,
@@ -414,7 +414,7 @@ pub struct CosimOutput {
 }
 
 /// Counters of [`simulate`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 pub struct CosimStats {
     /// Time steps (or quasi-static positions).
     pub steps: usize,
