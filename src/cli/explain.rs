@@ -11,7 +11,7 @@ use std::process::ExitCode;
 
 /// Runs `dvti explain`: stages, their inputs and content hashes, to stdout (file names the
 /// scenario wrote are escaped like every other input text).
-pub fn run(file: &Path) -> ExitCode {
+pub fn run(file: &Path, cache: Option<&Path>) -> ExitCode {
     let checked = check_files(&[file]);
     let color = std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none();
     if !checked.diagnostics.is_empty() {
@@ -38,6 +38,26 @@ pub fn run(file: &Path) -> ExitCode {
     for (u, (_, est)) in g.units.iter().zip(&estimates) {
         out.push_str(&unit(&g, u));
         out.push_str(&crate::exec::budget::explain(est, threads, &budget));
+    }
+    if let Some(dir) = cache {
+        // Only an existing cache is read: explaining never creates one.
+        if !dir.join(crate::plan::MARKER).is_file() {
+            eprintln!(
+                "dvti explain: --cache {} is not a dvti stage cache",
+                crate::diag::text::path_line(dir)
+            );
+            return ExitCode::FAILURE;
+        }
+        match crate::plan::Store::open(dir) {
+            Ok(store) => {
+                let key = crate::scale::sources_key(&checked.sources);
+                out.push_str(&crate::scale::explain_cache(&g, &key, &store));
+            }
+            Err(e) => {
+                eprintln!("dvti explain: --cache: {}", escape_line(&e.to_string()));
+                return ExitCode::FAILURE;
+            }
+        }
     }
     print!("{}", escape_text(&out));
     ExitCode::SUCCESS

@@ -91,6 +91,9 @@ enum Command {
     Explain {
         /// The scenario file.
         file: PathBuf,
+        /// Also say which stages a run with this stage cache would compute.
+        #[arg(long, value_name = "DIR")]
+        cache: Option<PathBuf>,
     },
 }
 
@@ -125,6 +128,6 @@ pub fn main() -> ExitCode {
             run::Mode::Loop,
             &run::Scale::default(),
         ),
-        Command::Explain { file } => explain::run(&file),
+        Command::Explain { file, cache } => explain::run(&file, cache.as_deref()),
     }
 }

@@ -115,6 +115,7 @@ pub fn run_shard(job: &ShardJob<'_>, color: bool) -> ExitCode {
             write: job.cache,
             sink: Some(sink),
             sources: key.clone(),
+            producer: crate::scale::producer(),
         };
         let done = crate::exec::runner::run_with(&g.graph, &g.name, &opts)?;
         crate::scale::check_stored(g, &done)?;

@@ -260,6 +260,14 @@ impl Stage<Exec> for TrackStage {
     fn estimate(&self, env: &Env) -> Estimate {
         estimate::track(&self.track, estimate::benkelman_rows(&self.track, env))
     }
+
+    fn encode(&self, out: &TrackOutput) -> Option<Vec<u8>> {
+        crate::exec::stored::encode_track(out)
+    }
+
+    fn decode(&self, bytes: &[u8]) -> Option<TrackOutput> {
+        crate::exec::stored::decode_track(bytes)
+    }
 }
 
 /// The track for the dynamics stage: calibrated (Benkelman source), drawn (stand-in) or

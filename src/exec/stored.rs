@@ -4,6 +4,8 @@
 //! the stage is recomputed, never misread).
 
 use super::dynamics::SimulationResult;
+use super::stiffness::stand_in::StandIn;
+use super::stiffness::{TrackOutput, TrackSource};
 use super::StageCtx;
 use crate::diag::{Diagnostic, Severity};
 use crate::syntax::{FileId, Span};
@@ -108,4 +110,39 @@ pub fn decode_simulation(bytes: &[u8]) -> Option<SimulationResult> {
     r.raw_force = raw_force;
     r.deflection_series = deflection_series;
     Some(r)
+}
+
+/// A FEM track as stored: a uniform or stand-in track (a calibrated one holds the
+/// calibration's report lines, which are not stored: that stage runs again).
+#[derive(Serialize, Deserialize)]
+struct StoredTrack {
+    track: dvti_fem::Track,
+    mesh: dvti_fem::Mesh,
+    stand_in: Option<StandIn>,
+}
+
+/// A FEM track's output as stored bytes (`None` for a calibrated track).
+pub fn encode_track(t: &TrackOutput) -> Option<Vec<u8>> {
+    let stand_in = match &t.source {
+        TrackSource::Uniform => None,
+        TrackSource::StandIn(s) => Some(s.clone()),
+        TrackSource::Calibrated(_) => return None,
+    };
+    to_bytes(&StoredTrack {
+        track: t.track.clone(),
+        mesh: t.mesh,
+        stand_in,
+    })
+}
+
+/// A FEM track's output read back from [`encode_track`]'s bytes.
+pub fn decode_track(bytes: &[u8]) -> Option<TrackOutput> {
+    let s: StoredTrack = from_bytes(bytes)?;
+    Some(TrackOutput {
+        track: s.track,
+        mesh: s.mesh,
+        source: s
+            .stand_in
+            .map_or(TrackSource::Uniform, TrackSource::StandIn),
+    })
 }

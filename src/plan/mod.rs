@@ -20,5 +20,5 @@ mod store;
 
 pub use graph::{short, Erased, Graph, Handle, Outputs, Runtime, Stage, StageId, StageInfo};
 pub use hash::{data_file, StageHasher};
-pub use run::{run, run_with, Done, Observer, Options, Quiet, Status};
+pub use run::{preview, run, run_with, Done, Observer, Options, Quiet, Status};
 pub use store::{Entry, Lookup, Store, StoreError, MARKER};

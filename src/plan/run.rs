@@ -54,6 +54,8 @@ pub struct Options<'a> {
     pub sink: Option<&'a Store>,
     /// Fingerprint of the source texts (records with spans are reused only with it).
     pub sources: String,
+    /// The program writing and reading entries ([`Entry::producer`]).
+    pub producer: String,
 }
 
 impl Default for Options<'_> {
@@ -65,6 +67,7 @@ impl Default for Options<'_> {
             write: None,
             sink: None,
             sources: String::new(),
+            producer: String::new(),
         }
     }
 }
@@ -170,13 +173,19 @@ fn flags(n: usize, ids: Option<&[StageId]>) -> Vec<bool> {
 fn lookup<R: Runtime>(
     read: &[&Store],
     hash: &str,
-    sources: &str,
+    opts: &Options<'_>,
     why: &mut Vec<String>,
 ) -> Option<(Entry, R::Ctx)> {
+    let sources = opts.sources.as_str();
     for s in read {
         match s.get(hash) {
             Lookup::Missing => {}
             Lookup::Rejected(w) => why.push(format!("{}: {w}", s.dir().display())),
+            Lookup::Found(e) if e.producer != opts.producer => why.push(format!(
+                "{}: written by another build ({})",
+                s.dir().display(),
+                e.producer
+            )),
             Lookup::Found(e) => match R::decode_ctx(&e.ctx) {
                 Some(c) if e.sources == sources || !R::ctx_has_spans(&c) => return Some((e, c)),
                 Some(_) => {}
@@ -216,7 +225,7 @@ fn plan<R: Runtime>(g: &Graph<R>, opts: &Options<'_>) -> Planned<R> {
         }
         let Some(info) = g.info(i) else { continue };
         let mut why = Vec::new();
-        let found = lookup::<R>(&opts.read, &info.hash, &opts.sources, &mut why);
+        let found = lookup::<R>(&opts.read, &info.hash, opts, &mut why);
         let mut runs = true;
         if let Some((e, c)) = found {
             let out = if want[i] {
@@ -252,6 +261,16 @@ fn plan<R: Runtime>(g: &Graph<R>, opts: &Options<'_>) -> Planned<R> {
     p
 }
 
+/// What [`run_with`] would do with each stage, without running anything (`dvti explain
+/// --cache`), and the stored entries it would not trust.
+pub fn preview<R: Runtime>(
+    g: &Graph<R>,
+    opts: &Options<'_>,
+) -> (Vec<Status>, Vec<(StageId, String)>) {
+    let p = plan(g, opts);
+    (p.status, p.rejected)
+}
+
 /// Writes the result of stage `id` to the stores that take it; the first error, if any.
 fn store<R: Runtime>(
     g: &Graph<R>,
@@ -263,6 +282,7 @@ fn store<R: Runtime>(
     let info = g.info(id)?;
     let enc = R::encode_ctx(ctx)?;
     let entry = Entry {
+        producer: opts.producer.clone(),
         sources: opts.sources.clone(),
         ctx: enc,
         output: g.encode(id, out),

@@ -25,6 +25,9 @@ const MARKER_TEXT: &str = "dvti stage cache 1\n";
 /// stored) and the key of the sources its record's spans point into.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Entry {
+    /// The program (name, version and build) that wrote it: results of another build are
+    /// not trusted, as its solvers may differ.
+    pub producer: String,
     /// Fingerprint of the source texts (spans in the record are valid only with them).
     pub sources: String,
     /// The serialised record.
@@ -177,6 +180,7 @@ fn encode(hash: &str, e: &Entry) -> Vec<u8> {
         .map(|o| serde_json::json!([o.len(), sha_hex(o)]));
     let header = serde_json::json!({
         "stage": hash,
+        "producer": e.producer,
         "sources": e.sources,
         "ctx": [e.ctx.len(), sha_hex(&e.ctx)],
         "output": out,
@@ -222,6 +226,11 @@ fn parse(bytes: &[u8], hash: &str) -> Result<Entry, String> {
     if header.get("stage").and_then(|s| s.as_str()) != Some(hash) {
         return Err("it was written for another stage (a foreign entry)".into());
     }
+    let producer = header
+        .get("producer")
+        .and_then(|s| s.as_str())
+        .ok_or("its header names no producer")?
+        .to_string();
     let sources = header
         .get("sources")
         .and_then(|s| s.as_str())
@@ -243,6 +252,7 @@ fn parse(bytes: &[u8], hash: &str) -> Result<Entry, String> {
         return Err("it has bytes after its recorded parts".into());
     }
     Ok(Entry {
+        producer,
         sources,
         ctx,
         output,

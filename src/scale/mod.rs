@@ -33,6 +33,15 @@ pub fn sources_key(sources: &SourceMap) -> String {
     h.finalize().iter().map(|b| format!("{b:02x}")).collect()
 }
 
+/// The program as stage entries record it: dvti's version and the commit it was built from.
+pub fn producer() -> String {
+    format!(
+        "dvti {} {}",
+        env!("CARGO_PKG_VERSION"),
+        crate::report::manifest::BUILD_COMMIT
+    )
+}
+
 /// The stages whose outputs the reports read: a scenario's analyses, track, geometry,
 /// vehicle, impact ladder and simulation (its modal track when `track_modes` is reported),
 /// a study's simulations and vehicle modes, a loop's stage. Everything else is needed only
@@ -75,6 +84,58 @@ pub fn used(g: &FileGraph<'_>) -> Vec<StageId> {
     v
 }
 
+/// The options of a run of `g` with `cache` and the `extra` stores (see [`build_bundle`]).
+pub fn options<'a>(
+    g: &FileGraph<'_>,
+    sources: &str,
+    cache: Option<&'a Store>,
+    extra: &'a [Store],
+) -> Options<'a> {
+    let mut read: Vec<&Store> = extra.iter().collect();
+    read.extend(cache);
+    Options {
+        scope: Some(used(g)),
+        demand: Some(reported(g)),
+        read,
+        write: cache,
+        sink: None,
+        sources: sources.to_string(),
+        producer: producer(),
+    }
+}
+
+/// What `dvti explain --cache DIR` adds: which stages a run with that cache would compute
+/// (the others are read from it), and why stored results would not be used.
+pub fn explain_cache(g: &FileGraph<'_>, sources: &str, cache: &Store) -> String {
+    use std::fmt::Write as _;
+    let opts = options(g, sources, Some(cache), &[]);
+    let (status, rejected) = crate::plan::preview(&g.graph, &opts);
+    let runs: Vec<usize> = (0..status.len())
+        .filter(|&i| status[i] == crate::plan::Status::Ran)
+        .collect();
+    let mut out = format!(
+        "with cache {}: {} of {} stages run, the others are read from it\n",
+        cache.dir().display(),
+        runs.len(),
+        status.len()
+    );
+    for i in runs {
+        if let Some(s) = g.graph.info(i) {
+            let _ = writeln!(
+                out,
+                "  runs [{i}] {:<14} {}  {}",
+                s.tag,
+                crate::plan::short(&s.hash),
+                s.label
+            );
+        }
+    }
+    for (i, why) in rejected {
+        let _ = writeln!(out, "  not trusted [{i}]: {why}");
+    }
+    out
+}
+
 /// Runs the file's graph reading and writing `cache` (when given) and reading `extra`
 /// stores (a merge's shards), computing only what they lack, and assembles the bundle.
 pub fn build_bundle(
@@ -86,16 +147,7 @@ pub fn build_bundle(
     extra: &[Store],
 ) -> Result<(Built, Done), ExecError> {
     let t0 = std::time::Instant::now();
-    let mut read: Vec<&Store> = extra.iter().collect();
-    read.extend(cache);
-    let opts = Options {
-        scope: Some(used(g)),
-        demand: Some(reported(g)),
-        read,
-        write: cache,
-        sink: None,
-        sources: sources.to_string(),
-    };
+    let opts = options(g, sources, cache, extra);
     let done = crate::exec::runner::run_with(&g.graph, &g.name, &opts)?;
     check_stored(g, &done)?;
     let mut built = assemble(module, source_text, g, &done)?;

@@ -21,7 +21,7 @@ use crate::syntax::Span;
 use dvti_fem::{PointLoad, SeatSupport, StaticSolver, Track};
 use rand_chacha::rand_core::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Relative tolerance on the simulated sd of the maximum deflection.
 pub const SD_TOLERANCE: f64 = 0.005;
@@ -36,7 +36,7 @@ const MAX_MEAN_STEPS: usize = 40;
 const MAX_SD_STEPS: usize = 40;
 
 /// The stand-in as declared, with its wheel load resolved.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Declared {
     /// Mean maximum rail deflection, m.
     pub mean: f64,
@@ -51,7 +51,7 @@ pub struct Declared {
 }
 
 /// One drawn seat.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StandInSeat {
     /// Position along the section, m (first seat at 0).
     pub x: f64,
@@ -64,7 +64,7 @@ pub struct StandInSeat {
 }
 
 /// A drawn stand-in and what it achieved.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StandIn {
     /// The declaration.
     pub declared: Declared,
