@@ -12,4 +12,5 @@ mod display;
 mod dlf;
 mod graph;
 mod reference;
+mod scale;
 mod values;
