@@ -74,6 +74,32 @@ enum Command {
         #[arg(long, value_name = "DIR")]
         cache: Option<PathBuf>,
     },
+    /// Write the Slurm job array of a split (task i runs shard i/N into a shared stage
+    /// cache; a job that depends on the array merges) sized from the plan's estimate, and
+    /// with --submit submit it with sbatch and print the job ids.
+    Slurm {
+        /// The scenario file.
+        file: PathBuf,
+        /// Tasks of the array (shards).
+        #[arg(long)]
+        tasks: usize,
+        /// Cores per task.
+        #[arg(long, default_value_t = 1)]
+        cpus_per_task: usize,
+        /// Where the scripts, shards, cache and logs go (default `out/<stem>.slurm`; on a
+        /// file system every node sees).
+        #[arg(long, value_name = "DIR")]
+        work: Option<PathBuf>,
+        /// Where the merged bundle goes (default `out/<stem>`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Slurm partition (default: the cluster's).
+        #[arg(long)]
+        partition: Option<String>,
+        /// Submit the array and the merge with sbatch.
+        #[arg(long)]
+        submit: bool,
+    },
     /// Close the loop with measured data: run the file's `loop` blocks (base model fit,
     /// residual structure tests, candidate effects chosen by held-out error and BIC) and
     /// write a report bundle with the errors before and after.
@@ -116,6 +142,23 @@ pub fn main() -> ExitCode {
             run::Mode::Run,
             &run::Scale { cache, shard },
         ),
+        Command::Slurm {
+            file,
+            tasks,
+            cpus_per_task,
+            work,
+            out,
+            partition,
+            submit,
+        } => scale::slurm(&scale::SlurmArgs {
+            file: &file,
+            tasks,
+            cpus: cpus_per_task,
+            work: work.as_deref(),
+            out: out.as_deref(),
+            partition: partition.as_deref(),
+            submit,
+        }),
         Command::Merge { out, shards, cache } => scale::merge(&out, &shards, cache.as_deref()),
         Command::Loop {
             file,

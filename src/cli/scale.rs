@@ -264,3 +264,191 @@ pub fn merge(out: &Path, shards: &[PathBuf], cache: Option<&Path>) -> ExitCode {
         }
     }
 }
+
+/// What `dvti slurm` is asked for.
+pub struct SlurmArgs<'a> {
+    /// The scenario file.
+    pub file: &'a Path,
+    /// Tasks of the array (shards).
+    pub tasks: usize,
+    /// Cores per task.
+    pub cpus: usize,
+    /// Work folder (default `out/<stem>.slurm`).
+    pub work: Option<&'a Path>,
+    /// Merged bundle (default `out/<stem>`).
+    pub out: Option<&'a Path>,
+    /// Partition.
+    pub partition: Option<&'a str>,
+    /// Submit with `sbatch`.
+    pub submit: bool,
+}
+
+/// The marker of a folder `dvti slurm` made.
+const SLURM_MARKER: &str = ".dvti-slurm";
+
+/// Creates (or reuses, when dvti made it) the work folder of a split.
+fn prepare_work(work: &Path) -> Result<(), Diagnostic> {
+    let refuse = |why: String| {
+        Diagnostic::error("work_refused", why).with_help(
+            "name a new or empty folder with --work (dvti creates it), or one `dvti slurm` made",
+        )
+    };
+    match std::fs::symlink_metadata(work) {
+        Ok(m) if !m.is_dir() => return Err(refuse(format!("{} is not a folder", work.display()))),
+        Ok(_) if !work.join(SLURM_MARKER).is_file() => {
+            let empty = std::fs::read_dir(work).is_ok_and(|mut d| d.next().is_none());
+            if !empty {
+                return Err(refuse(format!(
+                    "{} holds other files and was not made by `dvti slurm`; nothing was changed",
+                    work.display()
+                )));
+            }
+        }
+        _ => {}
+    }
+    let io = |e: std::io::Error| refuse(format!("{}: {e}", work.display()));
+    std::fs::create_dir_all(work.join("logs")).map_err(io)?;
+    std::fs::write(work.join(SLURM_MARKER), "dvti slurm work folder\n").map_err(io)?;
+    Ok(())
+}
+
+/// Submits `script` with `sbatch --parsable` (plus `extra` options); the job id.
+fn sbatch(script: &Path, extra: &[String]) -> Result<String, Diagnostic> {
+    let out = std::process::Command::new("sbatch")
+        .arg("--parsable")
+        .args(extra)
+        .arg(script)
+        .output()
+        .map_err(|e| {
+            Diagnostic::error("sbatch", format!("cannot run sbatch: {e}")).with_help(
+                "install Slurm's client commands (sbatch, squeue) and put them on PATH, or submit the written scripts yourself",
+            )
+        })?;
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let id = stdout.trim().split(';').next().unwrap_or("").to_string();
+    if !out.status.success() || id.is_empty() || !id.chars().all(|c| c.is_ascii_digit()) {
+        return Err(Diagnostic::error(
+            "sbatch",
+            format!(
+                "sbatch refused {}: {}",
+                script.display(),
+                escape_line(String::from_utf8_lossy(&out.stderr).trim())
+            ),
+        )
+        .with_help("check the resources the script asks for against the cluster's limits"));
+    }
+    Ok(id)
+}
+
+/// Runs `dvti slurm FILE --tasks N [--submit]`.
+pub fn slurm(a: &SlurmArgs<'_>) -> ExitCode {
+    let cmd = "dvti slurm";
+    let color = super::run::color();
+    let fail = |d: Diagnostic| {
+        eprint!("{}", render_terminal(&[d], color));
+        ExitCode::FAILURE
+    };
+    if a.tasks == 0 || a.cpus == 0 {
+        return fail(
+            Diagnostic::error(
+                "bad_tasks",
+                "--tasks and --cpus-per-task must be at least 1",
+            )
+            .with_help("e.g. --tasks 4"),
+        );
+    }
+    let checked = check_files(&[a.file]);
+    if !checked.diagnostics.is_empty() {
+        eprint!("{}", render_terminal(&checked.diagnostics, color));
+    }
+    let (Some(module), false) = (checked.modules.first(), checked.has_errors()) else {
+        return ExitCode::FAILURE;
+    };
+    let g = crate::exec::build_graph(module);
+    let abs = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+    let stem = a
+        .file
+        .file_stem()
+        .map_or("bundle".into(), |s| s.to_string_lossy());
+    let plan = crate::scale::slurm::Plan {
+        dvti: std::env::current_exe().unwrap_or_else(|_| PathBuf::from("dvti")),
+        file: abs(a.file),
+        tasks: a.tasks,
+        cpus: a.cpus,
+        work: abs(&a.work.map_or_else(
+            || Path::new("out").join(format!("{stem}.slurm")),
+            Path::to_path_buf,
+        )),
+        out: abs(&a
+            .out
+            .map_or_else(|| Path::new("out").join(&*stem), Path::to_path_buf)),
+        partition: a.partition.map(str::to_string),
+    };
+    if let Err(d) = prepare_work(&plan.work) {
+        return fail(d);
+    }
+    let name = format!("dvti-{stem}");
+    let task = crate::scale::slurm::task_resources(&g, a.tasks, a.cpus);
+    let merge = crate::scale::slurm::resources(&g, &crate::scale::used(&g), 1);
+    let array_path = plan.work.join("array.sbatch");
+    let merge_path = plan.work.join("merge.sbatch");
+    let scripts = [
+        (
+            &array_path,
+            crate::scale::slurm::array_script(&plan, &name, &task),
+        ),
+        (
+            &merge_path,
+            crate::scale::slurm::merge_script(&plan, &name, &merge),
+        ),
+    ];
+    for (p, text) in &scripts {
+        if let Err(e) = std::fs::write(p, text) {
+            return fail(Diagnostic::error(
+                "work_refused",
+                format!("{}: {e}", p.display()),
+            ));
+        }
+    }
+    let runs = crate::scale::shard::runs(&g).len();
+    println!(
+        "{cmd}: {} tasks over {runs} runs, each {} cores, up to {} MiB and {} min (estimated peak {:.0} MiB, {:.2e} flop)",
+        a.tasks,
+        a.cpus,
+        task.mem_mib,
+        task.minutes,
+        task.peak_bytes / (1024.0 * 1024.0),
+        task.flops
+    );
+    println!(
+        "{cmd}: wrote {} and {}",
+        path_line(&array_path),
+        path_line(&merge_path)
+    );
+    if !a.submit {
+        println!(
+            "{cmd}: submit with: id=$(sbatch --parsable {}) && sbatch --dependency=afterok:$id {}",
+            path_line(&array_path),
+            path_line(&merge_path)
+        );
+        return ExitCode::SUCCESS;
+    }
+    let array = match sbatch(&array_path, &[]) {
+        Ok(id) => id,
+        Err(d) => return fail(d),
+    };
+    let merged = match sbatch(&merge_path, &[format!("--dependency=afterok:{array}")]) {
+        Ok(id) => id,
+        Err(d) => return fail(d),
+    };
+    println!(
+        "{cmd}: submitted array job {array} (tasks 0-{}) and merge job {merged}",
+        a.tasks - 1
+    );
+    println!("array_job={array} merge_job={merged}");
+    println!(
+        "{cmd}: the bundle will be written to {}",
+        path_line(&plan.out)
+    );
+    ExitCode::SUCCESS
+}
