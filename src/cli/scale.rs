@@ -387,6 +387,10 @@ pub fn slurm(a: &SlurmArgs<'_>) -> ExitCode {
     if let Err(d) = prepare_work(&plan.work) {
         return fail(d);
     }
+    // The tasks share one cache: make it now, so that no two tasks race to create it.
+    if let Err(e) = Store::open(&plan.work.join("cache")) {
+        return fail(Diagnostic::error("cache_refused", e.to_string()).with_help(e.help()));
+    }
     let name = format!("dvti-{stem}");
     let task = crate::scale::slurm::task_resources(&g, a.tasks, a.cpus);
     let merge = crate::scale::slurm::resources(&g, &crate::scale::used(&g), 1);
