@@ -13,4 +13,5 @@ mod dlf;
 mod graph;
 mod reference;
 mod scale;
+mod slurm;
 mod values;
