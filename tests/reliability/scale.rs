@@ -297,3 +297,48 @@ fn bad_shard_indices_and_cache_folders_are_refused_and_nothing_is_overwritten() 
     let o = run(&["merge", s(&t.path().join("m")), s(&mine)]);
     assert!(text(&o).contains("is not a shard bundle"), "{}", text(&o));
 }
+
+/// A network of `n` generated track sections, each a study of its own drawn stiffness (a
+/// stand-in seeded by the section number).
+fn network(n: usize) -> String {
+    let head = fs::read_to_string(small_study()).expect("fixture");
+    let head = head.split("study small").next().expect("head");
+    let mut s = head.to_string();
+    for i in 0..n {
+        let sd = 0.05 + 0.3 * ((i * 37) % 100) as f64 / 100.0;
+        s.push_str(&format!(
+            "\nlet sec{i}_z = stand_in(sd = {sd:.3} mm, mean = 1.05 mm, seats = 20, seed = {})\n\
+             study sec{i} {{\n  base = base\n  x {{\n    speed = [120 km/h]\n    \
+             simulation_frequency = [250 Hz]\n  }}\n  z {{\n    stiffness = [sec{i}_z]\n  }}\n  \
+             runs = [grid(x = 1, y = 0, z = 1)]\n  reports = [dlf_table]\n}}\n",
+            1000 + i
+        ));
+    }
+    s
+}
+
+#[test]
+fn fifty_sections_split_five_ways_merge_into_the_single_run_bundle() {
+    let t = tempfile::tempdir().expect("temp");
+    let f = t.path().join("network.dvti");
+    fs::write(&f, network(50)).expect("write");
+    let single = t.path().join("single");
+    ok(run(&["run", s(&f), "--out", s(&single)]));
+    let shards: Vec<PathBuf> = (0..5).map(|i| t.path().join(format!("s{i}"))).collect();
+    for (i, p) in shards.iter().enumerate() {
+        ok(run(&[
+            "run",
+            s(&f),
+            "--shard",
+            &format!("{i}/5"),
+            "--out",
+            s(p),
+        ]));
+    }
+    let merged = t.path().join("merged");
+    let mut args = vec!["merge", s(&merged)];
+    args.extend(shards.iter().rev().map(|p| s(p)));
+    let m = ok(run(&args));
+    assert!(m.contains(" 0 stages computed"), "{m}");
+    assert_same_bundle(&single, &merged);
+}
