@@ -162,11 +162,11 @@ pub fn merge(out: &Path, shards: &[PathBuf], cache: Option<&Path>) -> ExitCode {
     for p in shards {
         match shard::open(p) {
             Ok(o) => opened.push(o),
-            Err(d) => return fail(d),
+            Err(d) => return fail(*d),
         }
     }
     if let Err(d) = shard::check_set(&opened) {
-        return fail(d);
+        return fail(*d);
     }
     let Some(first) = opened.first() else {
         return ExitCode::FAILURE;
@@ -287,11 +287,11 @@ pub struct SlurmArgs<'a> {
 const SLURM_MARKER: &str = ".dvti-slurm";
 
 /// Creates (or reuses, when dvti made it) the work folder of a split.
-fn prepare_work(work: &Path) -> Result<(), Diagnostic> {
+fn prepare_work(work: &Path) -> Result<(), Box<Diagnostic>> {
     let refuse = |why: String| {
-        Diagnostic::error("work_refused", why).with_help(
+        Box::new(Diagnostic::error("work_refused", why).with_help(
             "name a new or empty folder with --work (dvti creates it), or one `dvti slurm` made",
-        )
+        ))
     };
     match std::fs::symlink_metadata(work) {
         Ok(m) if !m.is_dir() => return Err(refuse(format!("{} is not a folder", work.display()))),
@@ -313,7 +313,7 @@ fn prepare_work(work: &Path) -> Result<(), Diagnostic> {
 }
 
 /// Submits `script` with `sbatch --parsable` (plus `extra` options); the job id.
-fn sbatch(script: &Path, extra: &[String]) -> Result<String, Diagnostic> {
+fn sbatch(script: &Path, extra: &[String]) -> Result<String, Box<Diagnostic>> {
     let out = std::process::Command::new("sbatch")
         .arg("--parsable")
         .args(extra)
@@ -335,7 +335,8 @@ fn sbatch(script: &Path, extra: &[String]) -> Result<String, Diagnostic> {
                 escape_line(String::from_utf8_lossy(&out.stderr).trim())
             ),
         )
-        .with_help("check the resources the script asks for against the cluster's limits"));
+        .with_help("check the resources the script asks for against the cluster's limits")
+        .into());
     }
     Ok(id)
 }
@@ -385,7 +386,7 @@ pub fn slurm(a: &SlurmArgs<'_>) -> ExitCode {
         partition: a.partition.map(str::to_string),
     };
     if let Err(d) = prepare_work(&plan.work) {
-        return fail(d);
+        return fail(*d);
     }
     // The tasks share one cache: make it now, so that no two tasks race to create it.
     if let Err(e) = Store::open(&plan.work.join("cache")) {
@@ -439,11 +440,11 @@ pub fn slurm(a: &SlurmArgs<'_>) -> ExitCode {
     }
     let array = match sbatch(&array_path, &[]) {
         Ok(id) => id,
-        Err(d) => return fail(d),
+        Err(d) => return fail(*d),
     };
     let merged = match sbatch(&merge_path, &[format!("--dependency=afterok:{array}")]) {
         Ok(id) => id,
-        Err(d) => return fail(d),
+        Err(d) => return fail(*d),
     };
     println!(
         "{cmd}: submitted array job {array} (tasks 0-{}) and merge job {merged}",

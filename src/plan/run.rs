@@ -40,7 +40,9 @@ impl<R: Runtime> Observer<R> for Quiet {
     }
 }
 
-/// How a run may reuse stored results and what it must produce.
+/// How a run may reuse stored results and what it must produce (the default: compute
+/// every stage, store nothing).
+#[derive(Default)]
 pub struct Options<'a> {
     /// The stages whose records are wanted (`None`: every stage).
     pub scope: Option<Vec<StageId>>,
@@ -56,20 +58,6 @@ pub struct Options<'a> {
     pub sources: String,
     /// The program writing and reading entries ([`Entry::producer`]).
     pub producer: String,
-}
-
-impl Default for Options<'_> {
-    fn default() -> Self {
-        Options {
-            scope: None,
-            demand: None,
-            read: Vec::new(),
-            write: None,
-            sink: None,
-            sources: String::new(),
-            producer: String::new(),
-        }
-    }
 }
 
 /// What became of a stage.

@@ -219,7 +219,7 @@ pub struct Opened {
 }
 
 /// Opens the shard bundle at `path`.
-pub fn open(path: &Path) -> Result<Opened, Diagnostic> {
+pub fn open(path: &Path) -> Result<Opened, Box<Diagnostic>> {
     let shown = path.display().to_string();
     let text = fs::read(path.join(SHARD_MARKER)).map_err(|_| {
         Diagnostic::error("not_a_shard", format!("{shown} is not a shard bundle"))
@@ -241,7 +241,8 @@ pub fn open(path: &Path) -> Result<Opened, Diagnostic> {
     if !entries.join(crate::plan::MARKER).is_file() {
         return Err(
             Diagnostic::error("not_a_shard", format!("{shown} has no entries store"))
-                .with_help("run the shard again"),
+                .with_help("run the shard again")
+                .into(),
         );
     }
     let store = Store::open(&entries).map_err(|e| {
@@ -256,10 +257,11 @@ pub fn open(path: &Path) -> Result<Opened, Diagnostic> {
 
 /// Checks that `shards` are one complete set: the same file, graph and count, every index
 /// once. The diagnostic names the shards that differ, are missing or are given twice.
-pub fn check_set(shards: &[Opened]) -> Result<(), Diagnostic> {
+pub fn check_set(shards: &[Opened]) -> Result<(), Box<Diagnostic>> {
     let Some(first) = shards.first() else {
         return Err(Diagnostic::error("shards_missing", "no shard bundle given")
-            .with_help("name every shard bundle: dvti merge OUT SHARD…"));
+            .with_help("name every shard bundle: dvti merge OUT SHARD…")
+            .into());
     };
     for s in &shards[1..] {
         let differs = if s.info.graph != first.info.graph || s.info.file != first.info.file {
@@ -282,7 +284,7 @@ pub fn check_set(shards: &[Opened]) -> Result<(), Diagnostic> {
                     crate::plan::short(&s.info.graph),
                 ),
             )
-            .with_help("merge only the shards of one `dvti run --shard I/N` split of one scenario; rerun the stale ones"));
+            .with_help("merge only the shards of one `dvti run --shard I/N` split of one scenario; rerun the stale ones").into());
         }
     }
     let n = first.info.shard.count;
@@ -306,7 +308,8 @@ pub fn check_set(shards: &[Opened]) -> Result<(), Diagnostic> {
             "shards_duplicated",
             format!("shard {} given more than once", twice.join("; ")),
         )
-        .with_help("name each shard bundle once"));
+        .with_help("name each shard bundle once")
+        .into());
     }
     let missing: Vec<String> = (0..n)
         .filter(|&i| seen[i].is_empty())
@@ -317,9 +320,8 @@ pub fn check_set(shards: &[Opened]) -> Result<(), Diagnostic> {
             "shards_missing",
             format!("shard {} missing", missing.join(", ")),
         )
-        .with_help(
-            "run the missing shards (dvti run FILE --shard I/N) and name their bundles too",
-        ));
+        .with_help("run the missing shards (dvti run FILE --shard I/N) and name their bundles too")
+        .into());
     }
     Ok(())
 }
