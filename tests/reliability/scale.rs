@@ -76,12 +76,15 @@ pub fn assert_same_bundle(a: &Path, b: &Path) {
     assert!(fa.len() > 5, "a bundle has its report, tables and data");
 }
 
-/// One single-machine bundle of the small study, shared by the tests.
+/// One single-machine bundle of the small study, shared by the tests (in cargo's test
+/// scratch folder: a static temporary folder would never be removed).
 fn single() -> &'static Path {
-    static DIR: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
-    let (_, p) = DIR.get_or_init(|| {
-        let t = tempfile::tempdir().expect("temp");
-        let out = t.path().join("single");
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("scale-single");
+        let _ = fs::remove_dir_all(&dir);
+        fs::create_dir_all(&dir).expect("scratch folder");
+        let out = dir.join("single");
         let f = small_study();
         ok(run(&[
             "run",
@@ -89,9 +92,8 @@ fn single() -> &'static Path {
             "--out",
             out.to_str().expect("utf-8"),
         ]));
-        (t, out)
-    });
-    p
+        out
+    })
 }
 
 fn s(p: &Path) -> &str {
