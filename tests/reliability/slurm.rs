@@ -76,7 +76,9 @@ fn wait_for(id: &str, limit: Duration) {
 }
 
 /// Runs `file` on one machine and as a 4-task array, and compares the bundles.
-fn array_equals_single_run(file: &Path, limit: Duration) {
+/// `recomputed`: how many stages the merge may compute (those whose output is not stored,
+/// e.g. a calibrated track's calibration).
+fn array_equals_single_run(file: &Path, limit: Duration, recomputed: usize) {
     let t = tempfile::tempdir().expect("temp");
     let single = t.path().join("single");
     let o = dvti()
@@ -122,7 +124,7 @@ fn a_slurm_array_of_the_small_study_merges_into_the_single_run_bundle() {
     if !slurm_available() {
         return;
     }
-    array_equals_single_run(&small_study(), Duration::from_secs(600));
+    array_equals_single_run(&small_study(), Duration::from_secs(600), 0);
 }
 
 #[test]
@@ -131,5 +133,6 @@ fn a_slurm_array_of_the_table37_study_merges_into_the_single_run_bundle() {
         return;
     }
     let f = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/table37_study.dvti");
-    array_equals_single_run(&f, Duration::from_secs(1800));
+    // Section 3's calibrated track (its Benkelman data and calibration) is not stored.
+    array_equals_single_run(&f, Duration::from_secs(1800), 2);
 }
