@@ -169,13 +169,33 @@ pub fn check_stored(g: &FileGraph<'_>, done: &Done) -> Result<(), ExecError> {
     }
 }
 
-/// One line per stage that a store held but could not be trusted (recomputed instead).
+/// What a store held but could not be trusted (those stages were recomputed): one line per
+/// stage, or per reason when many stages share it (a cache of another build, say).
 pub fn rejected_lines(g: &FileGraph<'_>, done: &Done) -> Vec<String> {
-    done.rejected
-        .iter()
-        .map(|(id, why)| {
-            let label = g.graph.info(*id).map_or(String::new(), |s| s.label.clone());
-            format!("stored result of stage `{label}` not used, recomputed: {why}")
-        })
-        .collect()
+    let label = |id: usize| g.graph.info(id).map_or(String::new(), |s| s.label.clone());
+    let mut by_why: Vec<(String, Vec<usize>)> = Vec::new();
+    for (id, why) in &done.rejected {
+        match by_why.iter_mut().find(|(w, _)| w == why) {
+            Some((_, ids)) => ids.push(*id),
+            None => by_why.push((why.clone(), vec![*id])),
+        }
+    }
+    let mut out = Vec::new();
+    for (why, ids) in by_why {
+        if ids.len() <= 3 {
+            for id in ids {
+                out.push(format!(
+                    "stored result of stage `{}` not used, recomputed: {why}",
+                    label(id)
+                ));
+            }
+        } else {
+            out.push(format!(
+                "{} stored results not used, recomputed (e.g. stage `{}`): {why}",
+                ids.len(),
+                label(ids[0])
+            ));
+        }
+    }
+    out
 }

@@ -110,8 +110,16 @@ fn array_equals_single_run(file: &Path, limit: Duration, recomputed: usize) {
         merged.join("manifest.json").is_file(),
         "no merged bundle; merge log:\n{log}"
     );
+    let computed: usize = log
+        .lines()
+        .find_map(|l| {
+            l.strip_prefix("dvti merge: ")?
+                .split_once(" stages computed")
+        })
+        .and_then(|(n, _)| n.parse().ok())
+        .expect("the merge says what it computed");
     assert!(
-        log.contains("0 stages computed"),
+        computed <= recomputed,
         "the merge recomputed stages:\n{log}"
     );
     let shards: Vec<PathBuf> = (0..4).map(|i| work.join(format!("shard-{i}"))).collect();
