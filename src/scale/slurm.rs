@@ -43,11 +43,11 @@ pub struct Resources {
     pub flops: f64,
 }
 
-/// The floating-point rate a task is sized with, flop/s per core: a third of what the Table
-/// 37 study achieves against its estimate on one core of the development machine (5.4e11
-/// estimated flop in 180 s of CPU, 3e9 flop/s, unoptimised dvti code), so the requested
-/// time is an upper bound on slower nodes too.
-pub const ASSUMED_FLOPS_PER_CORE: f64 = 1.0e9;
+/// The floating-point rate a task is sized with, flop/s per core: half the slowest rate
+/// measured against the estimate on the development machine (3e9 flop/s for the long Table 37
+/// runs, 5.8e8 for short 60 m runs, whose per-run overhead the estimate does not count), so
+/// the requested time is an upper bound on comparable nodes.
+pub const ASSUMED_FLOPS_PER_CORE: f64 = 3.0e8;
 
 /// Sizes a task that runs the stages `ids` on `cpus` cores.
 pub fn resources(g: &FileGraph<'_>, ids: &[usize], cpus: usize) -> Resources {
