@@ -39,6 +39,7 @@ pub mod lsp;
 pub mod plan;
 pub mod report;
 pub mod resolve;
+pub mod scale;
 pub mod syntax;
 pub mod units;
 

@@ -11,6 +11,7 @@ mod explain;
 mod fmt;
 mod lsp;
 mod run;
+mod scale;
 mod signals;
 
 pub use run::render_exec_error;
@@ -54,6 +55,52 @@ enum Command {
         /// Memory the run may use, e.g. `16GiB` (default: half of this machine's memory).
         #[arg(long, value_name = "SIZE")]
         max_memory: Option<String>,
+        /// A stage cache: results found there are read, not recomputed; results computed
+        /// are stored there (created if absent; off by default).
+        #[arg(long, value_name = "DIR")]
+        cache: Option<PathBuf>,
+        /// Run only shard I of N (0 ≤ I < N) and write a shard bundle for `dvti merge`
+        /// (default --out: `out/<stem>.shard-I-of-N`).
+        #[arg(long, value_name = "I/N")]
+        shard: Option<String>,
+    },
+    /// Assemble the report bundle of a scenario from its shard bundles (every shard of one
+    /// `--shard I/N` split), computing only what no shard stored.
+    Merge {
+        /// Where the bundle goes.
+        out: PathBuf,
+        /// The shard bundles.
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+        /// A stage cache to read and fill as well.
+        #[arg(long, value_name = "DIR")]
+        cache: Option<PathBuf>,
+    },
+    /// Write the Slurm job array of a split (task i runs shard i/N into a shared stage
+    /// cache; a job that depends on the array merges) sized from the plan's estimate, and
+    /// with --submit submit it with sbatch and print the job ids.
+    Slurm {
+        /// The scenario file.
+        file: PathBuf,
+        /// Tasks of the array (shards).
+        #[arg(long)]
+        tasks: usize,
+        /// Cores per task.
+        #[arg(long, default_value_t = 1)]
+        cpus_per_task: usize,
+        /// Where the scripts, shards, cache and logs go (default `out/<stem>.slurm`; on a
+        /// file system every node sees).
+        #[arg(long, value_name = "DIR")]
+        work: Option<PathBuf>,
+        /// Where the merged bundle goes (default `out/<stem>`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Slurm partition (default: the cluster's).
+        #[arg(long)]
+        partition: Option<String>,
+        /// Submit the array and the merge with sbatch.
+        #[arg(long)]
+        submit: bool,
     },
     /// Close the loop with measured data: run the file's `loop` blocks (base model fit,
     /// residual structure tests, candidate effects chosen by held-out error and BIC) and
@@ -72,6 +119,9 @@ enum Command {
     Explain {
         /// The scenario file.
         file: PathBuf,
+        /// Also say which stages a run with this stage cache would compute.
+        #[arg(long, value_name = "DIR")]
+        cache: Option<PathBuf>,
     },
     /// A language server on stdin/stdout (LSP 3.17) for editors: diagnostics as you type,
     /// hover, completion, formatting.
@@ -120,7 +170,33 @@ pub fn main() -> ExitCode {
             file,
             out,
             max_memory,
-        } => run::run(&file, out.as_deref(), max_memory.as_deref(), run::Mode::Run),
+            cache,
+            shard,
+        } => run::run(
+            &file,
+            out.as_deref(),
+            max_memory.as_deref(),
+            run::Mode::Run,
+            &run::Scale { cache, shard },
+        ),
+        Command::Slurm {
+            file,
+            tasks,
+            cpus_per_task,
+            work,
+            out,
+            partition,
+            submit,
+        } => scale::slurm(&scale::SlurmArgs {
+            file: &file,
+            tasks,
+            cpus: cpus_per_task,
+            work: work.as_deref(),
+            out: out.as_deref(),
+            partition: partition.as_deref(),
+            submit,
+        }),
+        Command::Merge { out, shards, cache } => scale::merge(&out, &shards, cache.as_deref()),
         Command::Loop {
             file,
             out,
@@ -130,8 +206,9 @@ pub fn main() -> ExitCode {
             out.as_deref(),
             max_memory.as_deref(),
             run::Mode::Loop,
+            &run::Scale::default(),
         ),
-        Command::Explain { file } => explain::run(&file),
+        Command::Explain { file, cache } => explain::run(&file, cache.as_deref()),
         Command::Lsp => lsp::run(),
         Command::Diff {
             sides,

@@ -12,4 +12,6 @@ mod display;
 mod dlf;
 mod graph;
 mod reference;
+mod scale;
+mod slurm;
 mod values;
