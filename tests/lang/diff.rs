@@ -28,7 +28,7 @@ const TABLE1: &str = concat!(
 );
 
 #[test]
-fn model4_2012_against_2014_is_only_the_geometry_and_its_sd() {
+fn model4_2012_against_2014_is_only_the_geometry_its_sd_and_the_reference() {
     let (code, out, err) = dvti(&[
         "diff",
         "scenarios/model4_section4.dvti#model4_2012",
