@@ -19,6 +19,10 @@ use crate::syntax::Span;
 /// (measured: 127 B at 1e6 and 4e6 seats; the mesh is built only by the solves, so the figure
 /// does not grow with the elements per bay).
 const TRACK_BYTES_PER_SEAT: f64 = 160.0;
+/// Bytes per seat of the track's per-seat report tables while the bundle is written: the
+/// workbook writer (`tables.xlsx`) holds every cell until it saves (measured: +4 MiB at 1e5
+/// seats, about 42 B per seat; 100 B keeps a margin).
+const REPORT_BYTES_PER_SEAT: f64 = 100.0;
 /// Right-hand sides solved at once by the calibration's influence probe (its stride, about
 /// the decay length of a seat load in seats plus the half-width; 64 is above every track in
 /// the stdlib and scenarios).
@@ -162,7 +166,8 @@ pub fn track(t: &ir::Track, measured: Option<Measured>) -> Estimate {
     let seats = seats_of(t, measured);
     let dofs = fem_dofs(t, seats);
     let readings = measured.map_or(0.0, |m| m.points as f64);
-    let retained = TRACK_BYTES_PER_SEAT * seats + REPORT_BYTES_PER_READING * readings;
+    let retained = (TRACK_BYTES_PER_SEAT + REPORT_BYTES_PER_SEAT) * seats
+        + REPORT_BYTES_PER_READING * readings;
     let (calib_bytes, iterations) = match &t.calibration {
         Some(ir::Calibration::LeastSquares { max_iterations, .. })
         | Some(ir::Calibration::Dissertation { max_iterations, .. })

@@ -39,7 +39,14 @@ pub const TMP_TAG: &str = "dvti-tmp";
 pub const OLD_TAG: &str = "dvti-old";
 
 /// Top-level entries a bundle may have; folders hold regular files only.
-const TOP_FILES: [&str; 5] = [MARKER, MANIFEST, TIMING, "report.md", "report.html"];
+const TOP_FILES: [&str; 6] = [
+    MARKER,
+    MANIFEST,
+    TIMING,
+    "report.md",
+    "report.html",
+    super::write::XLSX,
+];
 const TOP_DIRS: [&str; 4] = ["tables", "data", "exports", "figures"];
 /// A manifest larger than this is not one dvti wrote (a real one is kilobytes).
 const MAX_MANIFEST_BYTES: u64 = 64 << 20;

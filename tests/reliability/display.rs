@@ -364,7 +364,11 @@ fn user_text_in_reports_is_escaped() {
     assert!(md.match_indices('<').all(|(i, _)| escaped(i)), "{md}");
     assert!(!md.contains("![i]("), "{md}");
     assert!(!html.contains("<script"), "{html}");
-    for (file, bytes) in bundle_files(&out) {
+    // The workbook is a zip (binary by design); its cells are the CSVs' (tests/report/xlsx.rs).
+    for (file, bytes) in bundle_files(&out)
+        .into_iter()
+        .filter(|(f, _)| !f.ends_with("tables.xlsx"))
+    {
         let text = String::from_utf8_lossy(&bytes);
         assert!(
             !has_raw_control(&text.replace('\t', "")),
