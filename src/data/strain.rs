@@ -19,7 +19,8 @@ use serde::Serialize;
 use super::error::{DataError, DataErrorKind, Problems};
 use super::source::{is_blank, is_comment, split_fields, Field, SourceText};
 use super::values::{
-    closest, integer, number, plausible, plausible_number, shorten, uniform_sample_rate, Plausible,
+    closest, integer, number, plausible, plausible_number, shorten, time_column_first,
+    uniform_sample_rate, Plausible,
 };
 
 /// Rail-foot strain, µm/m.
@@ -297,19 +298,12 @@ type Header = (Vec<String>, Vec<(usize, usize)>);
 
 fn record_header(src: &SourceText, fields: &[Field<'_>]) -> Result<Header, DataError> {
     let mut problems = Problems::default();
-    match fields.first() {
-        Some(f) if f.text == "t_s" => {}
-        Some(f) => problems.push(src.error(
-            DataErrorKind::MissingColumn,
-            f.span(),
-            format!(
-                "the first column is `{}`, not the time column `t_s`",
-                shorten(f.text)
-            ),
-            "expected `t_s`",
-            Some("the record's header is `t_s,<channel>,<channel>,…` (time in s)".into()),
-        )),
-        None => {}
+    if let Err(e) = time_column_first(
+        src,
+        fields,
+        "the record's header is `t_s,<channel>,<channel>,…` (time in s)",
+    ) {
+        problems.push(e);
     }
     if fields.len() < 2 {
         let end = fields.last().map_or(0, |f| f.end);

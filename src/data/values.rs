@@ -223,3 +223,26 @@ pub fn uniform_sample_rate(
     let mean = (t[n - 1] - t[0]) / (n - 1) as f64;
     Ok(1.0 / mean)
 }
+
+/// A time-series header must start with the time column `t_s`: the error on the first field
+/// otherwise (`help` says what the header of this format is). An empty header passes: the
+/// callers report what is missing from it.
+pub fn time_column_first(
+    src: &SourceText,
+    fields: &[Field<'_>],
+    help: &str,
+) -> Result<(), DataError> {
+    match fields.first() {
+        Some(f) if f.text != "t_s" => Err(src.error(
+            DataErrorKind::MissingColumn,
+            f.span(),
+            format!(
+                "the first column is `{}`, not the time column `t_s`",
+                shorten(f.text)
+            ),
+            "expected `t_s`",
+            Some(help.into()),
+        )),
+        _ => Ok(()),
+    }
+}

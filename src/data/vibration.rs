@@ -13,7 +13,9 @@ use serde::Serialize;
 
 use super::error::{DataError, DataErrorKind, Problems};
 use super::source::{is_blank, is_comment, split_fields, Field, SourceText};
-use super::values::{closest, number, plausible, shorten, uniform_sample_rate, Plausible};
+use super::values::{
+    closest, number, plausible, shorten, time_column_first, uniform_sample_rate, Plausible,
+};
 
 /// Track acceleration, m/s².
 const ACCELERATION_RANGE: Plausible = Plausible {
@@ -165,22 +167,7 @@ fn read_header(
 ) -> Result<Header, DataError> {
     let help = "the header is `t_s,<channel>,…` (time in s, accelerations in m/s², a hammer \
                 force in N)";
-    match fields.first() {
-        Some(f) if f.text == "t_s" => {}
-        Some(f) => {
-            return Err(src.error(
-                DataErrorKind::MissingColumn,
-                f.span(),
-                format!(
-                    "the first column is `{}`, not the time column `t_s`",
-                    shorten(f.text)
-                ),
-                "expected `t_s`",
-                Some(help.into()),
-            ))
-        }
-        None => {}
-    }
+    time_column_first(src, fields, help)?;
     let names: Vec<String> = fields.iter().skip(1).map(|f| f.text.to_owned()).collect();
     let end = fields.last().map_or(0, |f| f.end);
     let hammer = match hammer {

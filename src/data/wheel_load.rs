@@ -14,7 +14,9 @@ use serde::Serialize;
 
 use super::error::{DataError, DataErrorKind, Problems};
 use super::source::{is_blank, is_comment, split_fields, Field, SourceText};
-use super::values::{closest, number, plausible, shorten, uniform_sample_rate, Plausible};
+use super::values::{
+    closest, number, plausible, time_column_first, uniform_sample_rate, Plausible,
+};
 
 /// A measured wheel load, kN (compression positive).
 const LOAD_RANGE: Plausible = Plausible {
@@ -155,22 +157,11 @@ fn select_column(
     wheel: &str,
     filtered: bool,
 ) -> Result<(usize, String, usize), DataError> {
-    match fields.first() {
-        Some(f) if f.text == "t_s" => {}
-        Some(f) => {
-            return Err(src.error(
-                DataErrorKind::MissingColumn,
-                f.span(),
-                format!(
-                    "the first column is `{}`, not the time column `t_s`",
-                    shorten(f.text)
-                ),
-                "expected `t_s`",
-                Some("the header is `t_s,<wheel>_kn,…` (time in s, loads in kN)".into()),
-            ))
-        }
-        None => {}
-    }
+    time_column_first(
+        src,
+        fields,
+        "the header is `t_s,<wheel>_kn,…` (time in s, loads in kN)",
+    )?;
     let want = if filtered {
         format!("{wheel}_kn")
     } else {
