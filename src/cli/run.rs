@@ -199,15 +199,7 @@ pub fn run(
     };
     let mut bundle = match built {
         Ok(b) => {
-            // The stages' warnings, as `dvti check` prints its own (also in the report).
-            let warnings: Vec<_> = b
-                .warnings
-                .iter()
-                .map(|w| checked.sources.finish(w.clone()))
-                .collect();
-            if !warnings.is_empty() {
-                eprint!("{}", render_terminal(&warnings, color));
-            }
+            print_warnings(&b.warnings, &checked.sources, color);
             b.bundle
         }
         Err(e) => {
@@ -245,5 +237,17 @@ pub fn run(
                 }
             }
         }
+    }
+}
+
+/// Prints the stages' warnings as `dvti check` prints its own (they are also in the report).
+pub(super) fn print_warnings(
+    warnings: &[crate::diag::Diagnostic],
+    sources: &crate::diag::SourceMap,
+    color: bool,
+) {
+    let finished: Vec<_> = warnings.iter().map(|w| sources.finish(w.clone())).collect();
+    if !finished.is_empty() {
+        eprint!("{}", render_terminal(&finished, color));
     }
 }

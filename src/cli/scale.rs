@@ -225,14 +225,7 @@ pub fn merge(out: &Path, shards: &[PathBuf], cache: Option<&Path>) -> ExitCode {
     let bundle = match built {
         Ok((b, done)) => {
             report_reuse(cmd, &graph, &done);
-            let warnings: Vec<_> = b
-                .warnings
-                .iter()
-                .map(|w| checked.sources.finish(w.clone()))
-                .collect();
-            if !warnings.is_empty() {
-                eprint!("{}", render_terminal(&warnings, color));
-            }
+            super::run::print_warnings(&b.warnings, &checked.sources, color);
             b.bundle
         }
         Err(e) => {
